@@ -13,9 +13,10 @@ import importlib
 import re
 import sys
 import warnings
+from collections.abc import Collection, Sequence
 
 from . import __version__, interrupt
-from .commands import COMMANDS
+from .commands import COMMANDS, INDEX
 from .errors import InputError
 
 __all__ = ["console_main", "main"]
@@ -30,15 +31,72 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_INPUT)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentParser:
+    """The parser of ``rbh``.
+
+    Parameters
+    ----------
+    commands
+        Names (or aliases) of the commands whose options the parser reads: their modules are imported and
+        their ``add_parser`` run.  Every other command is only listed, with its one-line help from
+        :data:`rbh.commands.INDEX`, so that ``rbh --help`` imports no command module (and no numpy).
+        ``None``, the default, builds every command: the complete parser, for tests and documentation.
+    """
     parser = _Parser(
         prog="rbh", description="Dynamics of rotor-bearing-housing assemblies on polyurethane support layers."
     )
     parser.add_argument("--version", action="version", version=f"rbh {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in COMMANDS:
-        importlib.import_module(f"rbh.commands.{name}").add_parser(sub)
+    wanted = None if commands is None else set(commands)
+    for module in COMMANDS:
+        entry = INDEX.get(module)
+        if entry is None or wanted is None or wanted & {entry[0], *entry[1]}:
+            add_command(sub, module)
+        else:
+            name, aliases, help_text = entry
+            sub.add_parser(name, aliases=list(aliases), help=help_text)
     return parser
+
+
+class _Declared:
+    """Stands in for the sub-parsers action handed to a command module: notes what its ``add_parser`` declares."""
+
+    def __init__(self, sub):
+        self._sub = sub
+        self.entries = []
+
+    def add_parser(self, name, **kwargs):
+        self.entries.append((name, tuple(kwargs.get("aliases", ())), kwargs.get("help")))
+        return self._sub.add_parser(name, **kwargs)
+
+
+def add_command(sub, module: str) -> tuple[str, tuple[str, ...], str | None]:
+    """Import ``rbh.commands.<module>`` and add its command to ``sub`` (an ``add_subparsers`` action).
+
+    Returns
+    -------
+    tuple
+        ``(command, aliases, help)`` as the module declares them, the form of an :data:`rbh.commands.INDEX` entry.
+    """
+    declared = _Declared(sub)
+    importlib.import_module(f"rbh.commands.{module}").add_parser(declared)
+    if len(declared.entries) != 1:  # a programming error in the command module, not bad input
+        raise RuntimeError(f"rbh.commands.{module}.add_parser added {len(declared.entries)} commands, expected 1")
+    return declared.entries[0]
+
+
+def requested_command(argv: Sequence[str]) -> tuple[str, ...]:
+    """The command named in ``argv`` (as a 0- or 1-tuple), found before parsing so that only its module is imported.
+
+    It is the first argument that is not an option: ``rbh``'s own options (``--help``, ``--version``) take no
+    value.  A name that is no command is returned as well; the parser then rejects it in one line.
+    """
+    for i, arg in enumerate(argv):
+        if arg == "--":
+            return tuple(argv[i + 1 : i + 2])
+        if not arg.startswith("-"):
+            return (arg,)
+    return ()
 
 
 #: library parameter names whose option is spelt differently (the rest map by argparse's dest)
@@ -139,7 +197,8 @@ def console_main() -> None:
 
 
 def _main(argv) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(requested_command(argv))
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

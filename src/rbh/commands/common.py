@@ -7,7 +7,6 @@ import os
 import sys
 from pathlib import Path
 
-from ..config import load_machine, parse_override
 from ..errors import InputError
 
 __all__ = [
@@ -40,6 +39,8 @@ def add_config_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def machine_from_args(args):
+    from ..config import load_machine, parse_override  # numpy and the unit registry: not for --help
+
     overrides = [parse_override(text) for text in args.overrides]
     return load_machine(args.config, overrides)
 
