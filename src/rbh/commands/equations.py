@@ -12,7 +12,6 @@ import math
 from pathlib import Path
 
 from ..errors import InputError
-from ..results import atomic_write
 from ..units import parse_quantity
 from .common import add_config_arguments, check_output_path, emit, machine_from_args
 
@@ -58,6 +57,7 @@ def add_parser(sub):
 
 def run(args) -> int:
     from ..lagrange import derive_machine  # sympy is imported only by this command
+    from ..results import atomic_write
 
     out_path = check_output_path(args.output, "--output", (".txt", ".md", ".tex"))
     if out_path is not None and Path(args.config).exists() and out_path.resolve() == Path(args.config).resolve():

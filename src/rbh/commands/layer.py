@@ -9,9 +9,6 @@ would list thousands of spectrum rows to draw them.
 
 from __future__ import annotations
 
-import numpy as np
-
-from ..analysis.layer import layer_report
 from ..errors import InputError
 from ..units import parse_quantity
 from .common import (
@@ -59,6 +56,10 @@ def add_parser(sub):
 
 
 def run(args) -> int:
+    import numpy as np
+
+    from ..analysis.layer import layer_report
+
     paths = output_paths(args)
     if args.points is not None and args.df is not None:
         raise InputError("--points", args.points, "either --points or --df, not both")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from ..analysis.modal import modal
 from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths
 
 
@@ -20,5 +19,7 @@ def add_parser(sub):
 
 
 def run(args) -> int:
+    from ..analysis.modal import modal
+
     paths = output_paths(args)
     return finish(modal(machine_from_args(args).system()), args, paths)

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
-from ..analysis.frf import harmonic_response
 from .common import (
     add_config_arguments,
     add_frequency_arguments,
@@ -30,6 +27,10 @@ def add_parser(sub):
 
 
 def run(args) -> int:
+    import numpy as np
+
+    from ..analysis.frf import harmonic_response
+
     paths = output_paths(args)
     machine = machine_from_args(args)
     f_hz = frequencies_from_args(args, machine.frf)

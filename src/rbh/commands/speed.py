@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from ..analysis.speed import speed_check
 from ..errors import InputError
 from ..units import parse_speed
 from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths
@@ -27,6 +26,8 @@ def add_parser(sub):
 
 
 def run(args) -> int:
+    from ..analysis.speed import speed_check
+
     paths = output_paths(args)
     try:
         orders = [float(o) for o in args.orders.split(",")]

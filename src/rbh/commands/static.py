@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from ..analysis.static import static
 from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths
 
 
@@ -18,5 +17,7 @@ def add_parser(sub):
 
 
 def run(args) -> int:
+    from ..analysis.static import static
+
     paths = output_paths(args)
     return finish(static(machine_from_args(args).system()), args, paths)

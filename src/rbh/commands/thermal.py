@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from ..analysis.thermal import self_heating
 from ..units import parse_quantity, parse_speed
 from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths
 from .ranges import parse_speed_range
@@ -35,6 +34,8 @@ def add_parser(sub):
 
 
 def run(args) -> int:
+    from ..analysis.thermal import self_heating
+
     paths = output_paths(args)
     speed = parse_speed(args.speed, "--speed")
     amplitude = (

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
-from ..analysis.unbalance import MAX_POINTS, unbalance_response
 from ..errors import InputError
 from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths
 from .ranges import parse_speed_range
@@ -41,6 +38,10 @@ def add_parser(sub):
 
 
 def run(args) -> int:
+    import numpy as np
+
+    from ..analysis.unbalance import MAX_POINTS, unbalance_response
+
     paths = output_paths(args)
     lo, hi = parse_speed_range(args.speed, "--speed", allow_zero=True)
     if not 3 <= args.points <= MAX_POINTS:
