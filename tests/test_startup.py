@@ -192,3 +192,12 @@ def test_a_parser_built_for_one_command_reads_it_as_the_complete_one():
     # option_field sees the options of the command that was built
     one = cli.build_parser(["fit"])
     assert cli.option_field("start_from", cli._command_parser(one, "fit")) == "--start-from"
+
+
+def test_a_command_missing_from_the_index_is_built_from_its_module(monkeypatch):
+    # another branch appends a command to COMMANDS without an INDEX entry: it still works (imported eagerly)
+    index = {module: entry for module, entry in INDEX.items() if module != "modal"}
+    monkeypatch.setattr(cli, "INDEX", index)
+    parser = cli.build_parser(())
+    assert "natural frequencies, damping ratios and mode shapes" in parser.format_help()
+    assert parser.parse_args(["modal", "paper", "--json"]).func.__module__ == "rbh.commands.modal"
