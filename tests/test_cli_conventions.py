@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import ast
+import re
+import sys
 import warnings
 from pathlib import Path
 
@@ -45,34 +47,58 @@ def test_the_library_names_python_parameters():
     assert exc.value.field == "override"
 
 
-#: library sites that still name a CLI flag, bound by existing tests' assertions (rbh paper --out; the CSV reader's
-#: --kind, whose file the FRF-type work rewrites)
-STILL_FLAGS = {"paper/output.py", "io/frf_csv.py"}
+#: modules another change owns now, whose messages still name a CLI flag (listed, to be cleaned up there)
+OWNED_ELSEWHERE = {
+    "analysis/unbalance.py",  # "(service_speed in [unbalance], or --operating)"
+    "design/study.py",  # "at least one --vary KEY=RANGE"
+    "study/cluster.py",  # "either --workers or --scheduler"
+    "nonlinear/transient.py",  # "(or --forcing-frequency)"
+    "nonlinear/modes.py",  # warnings "raise --harmonics"
+    "nonlinear/parameter.py",
+    "nonlinear/response.py",
+}
+
+_FLAG = re.compile(r"(?<![\w-])--[a-z][\w-]*")
 
 
-def test_no_new_library_error_names_a_cli_flag():
+def _texts(node) -> list[str]:
+    """The literal text of a call's arguments (strings and the constant parts of f-strings)."""
+    return [
+        sub.value
+        for arg in [*node.args, *(k.value for k in node.keywords)]
+        for sub in ast.walk(arg)
+        if isinstance(sub, ast.Constant) and isinstance(sub.value, str)
+    ]
+
+
+def _flags_in_library_messages() -> list[str]:
     found = []
     for path in SRC.rglob("*.py"):
         rel = path.relative_to(SRC).as_posix()
-        if rel.startswith("commands/") or rel == "cli.py" or rel in STILL_FLAGS:
+        if rel.startswith("commands/") or rel == "cli.py" or rel in OWNED_ELSEWHERE:
             continue
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "InputError" and node.args:
-                first = node.args[0]
-                text = (
-                    first.value
-                    if isinstance(first, ast.Constant)
-                    else (
-                        first.values[0].value
-                        if isinstance(first, ast.JoinedStr)
-                        and first.values
-                        and isinstance(first.values[0], ast.Constant)
-                        else ""
-                    )
-                )
-                if isinstance(text, str) and text.startswith("--"):
-                    found.append(f"{rel}:{node.lineno} {text}")
+            if not isinstance(node, ast.Call):
+                continue
+            name = getattr(node.func, "id", None) or getattr(node.func, "attr", None)
+            if name in ("InputError", "warn", "make_dir", "lock_dir"):
+                for text in _texts(node):
+                    if _FLAG.search(text):
+                        found.append(f"{rel}:{node.lineno} {text!r}")
+    return found
+
+
+def test_no_library_error_or_warning_names_a_cli_flag():
+    """Fields, expectations and warnings of the library name parameters and config keys, never ``--flags``."""
+    found = _flags_in_library_messages()
     assert not found, found
+
+
+def test_the_flag_scan_finds_a_flag(monkeypatch, tmp_path):
+    """The scan above is not vacuous: a library module naming a flag in an expectation is caught."""
+    (tmp_path / "bad.py").write_text('raise InputError("kind", None, f"a unit or --kind {1}")\n')
+    monkeypatch.setattr(sys.modules[__name__], "SRC", tmp_path)
+    assert _flags_in_library_messages() == ["bad.py:1 'a unit or --kind '"]
 
 
 def test_cli_errors_use_the_option_spelling(capsys):

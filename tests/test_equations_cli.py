@@ -82,10 +82,10 @@ def test_frequency_dependent_numeric_needs_a_frequency(rbh, tmp_path):
 
 def test_output_file_and_bad_paths(cli, rbh, tmp_path):
     out = tmp_path / "eq.tex"
-    r = cli("equations", "paper", "--latex", "--output", out)
+    r = cli("equations", "paper", "--latex", "--out", out)
     assert r.returncode == 0 and r.stdout == "" and r"\begin{align*}" in out.read_text()
-    r = rbh("equations", "paper", "--output", tmp_path)
-    assert r.returncode == 2 and "--output" in r.stderr
+    r = rbh("equations", "paper", "--out", tmp_path)
+    assert r.returncode == 2 and "--out" in r.stderr
     r = rbh("equations", "paper", "--latex", "--text")
     assert r.returncode == 2
     r = rbh("equations", "nosuch.toml")

@@ -122,7 +122,7 @@ def test_offset_temperature_is_not_a_difference():
         (["modal", "paper", "--set", f"masses.m_i={DEEP}"], "masses.m_i"),
         (["simulate-test", "paper", "--out", "st", "--seed", "-1"], "seed"),
         (["simulate-test", "paper", "--out", "st", "--excitation", "impact", "--pulse", "10 s"], "pulse"),
-        (["estimate-frf", "time.csv", "--force", "force", "--response", "a_y_o", "--map", "a_y_o"], "--map"),
+        (["estimate-frf", "time.csv", "--force-channel", "force", "--response", "a_y_o", "--map", "a_y_o"], "--map"),
     ],
     ids=["dotted-key", "deep-value", "seed", "pulse", "map"],
 )

@@ -73,7 +73,7 @@ def frf_uff(sim):
             "rbh",
             "estimate-frf",
             str(sim / "test" / "time.csv"),
-            "--force",
+            "--force-channel",
             "force",
             "--response",
             "a_y_o,a_y_i",
@@ -151,21 +151,21 @@ def test_cli_bad_input(sim, frf_uff, cli, tmp_path):
     rows = list(csv.reader(open(sim / "test" / "time.csv")))[:20001]  # 20 s: enough to be refused quickly
     data = tmp_path / "small.csv"
     data.write_text("\n".join(",".join(r) for r in rows) + "\n")
-    _one_line_error(cli("estimate-frf", data, "--force", "nope", "--response", "a_y_o"))
-    _one_line_error(cli("estimate-frf", data, "--force", "force", "--response", "a_y_o", "--fs", "1000"))
-    _one_line_error(cli("estimate-frf", data, "--force", "force", "--response", "a_y_o", "--df", "0.0001"))
-    r = cli("estimate-frf", data, "--force", "force", "--response", "a_y_o", "--out", "x.txt")
+    _one_line_error(cli("estimate-frf", data, "--force-channel", "nope", "--response", "a_y_o"))
+    _one_line_error(cli("estimate-frf", data, "--force-channel", "force", "--response", "a_y_o", "--fs", "1000"))
+    _one_line_error(cli("estimate-frf", data, "--force-channel", "force", "--response", "a_y_o", "--df", "0.0001"))
+    r = cli("estimate-frf", data, "--force-channel", "force", "--response", "a_y_o", "--out", "x.txt")
     _one_line_error(r)
     # a record with a NaN is refused and nothing is written
     rows = rows[:5000]
     rows[100][2] = "nan"
     bad = tmp_path / "bad.csv"
     bad.write_text("\n".join(",".join(r) for r in rows) + "\n")
-    r = cli("estimate-frf", bad, "--force", "force", "--response", "a_y_o", "--out", "o.uff")
+    r = cli("estimate-frf", bad, "--force-channel", "force", "--response", "a_y_o", "--out", "o.uff")
     _one_line_error(r)
     assert "non-finite" in r.stderr and not (tmp_path / "o.uff").exists()
     # a UFF output needs model DOFs for the force
-    r = cli("estimate-frf", data, "--force", "force", "--response", "a_y_o", "--out", "o.uff")
+    r = cli("estimate-frf", data, "--force-channel", "force", "--response", "a_y_o", "--out", "o.uff")
     _one_line_error(r)
     assert not (tmp_path / "o.uff").exists()
     ok = frf_uff

@@ -190,7 +190,7 @@ def test_generic_csv_magnitude_phase(tmp_path):
     assert m.kind == "accelerance" and (m.output, m.input) == ("y_o", "y_i")
     np.testing.assert_allclose(m.H, H * 9.80665, rtol=1e-12)
     (tmp_path / "n.csv").write_text("f_hz,re,im\n1,1,0\n2,1,0\n")
-    with pytest.raises(InputError, match="--kind"):
+    with pytest.raises(InputError, match="`kind`"):  # the parameter (the CLI prints --kind)
         read_frf_csv(tmp_path / "n.csv")
     assert read_frf_csv(tmp_path / "n.csv", kind="mobility")[0].kind == "mobility"
     assert frf_unit("mm/(s N)", "u") == ("mobility", pytest.approx(1e-3))

@@ -79,7 +79,7 @@ def test_time_column_uniform_to_its_printed_precision(style, shaker, tmp_path, c
     tt = np.array([float(c) for c in cells])
     assert style != "float32" or np.max(np.abs(np.diff(tt) - 1 / FS)) > 1e-6 / FS
     code, out, err = _cli(
-        ["estimate-frf", path, "--force", "force", "--response", "a_y_o", "--df", "1", "--input-dof", "y_i", "--json"],
+        ["estimate-frf", path, "--force-channel", "force", "--response", "a_y_o", "--df", "1", "--input-dof", "y_i", "--json"],
         capsys,
         monkeypatch,
     )
@@ -97,7 +97,7 @@ def test_non_uniform_time_column_is_refused_with_the_way_out(shaker, tmp_path, c
     t = np.arange(shaker.t.size) / FS
     t[500:] += 0.3 / FS  # a dropped-out stretch: a real gap, far beyond the printed precision
     path = _write_time_csv(tmp_path / "gap.csv", [f"{v:.6f}" for v in t], shaker.force, shaker.accelerations["y_o"])
-    args = ["estimate-frf", path, "--force", "force", "--response", "a_y_o", "--df", "1"]
+    args = ["estimate-frf", path, "--force-channel", "force", "--response", "a_y_o", "--df", "1"]
     code, _, err = _cli(args, capsys, monkeypatch)
     _one_line_error(code, err)
     assert "--fs" in err and "--time-column none" in err and "row" in err
@@ -257,7 +257,7 @@ def test_uff_frf_with_ordinate_type_0_needs_and_takes_a_kind(tmp_path):
         orddenom_spec_data_type=0,
     )
     p = _uff_58(tmp_path / "t0.uff", [ds])
-    with pytest.raises(InputError, match="--kind"):
+    with pytest.raises(InputError, match="give `kind`"):  # the parameter (the CLI prints --kind)
         read_uff(p)
     [m] = read_uff(p, kind="mobility")[0]
     assert m.kind == "mobility"
@@ -438,7 +438,7 @@ def test_simulate_test_impact_works_with_its_defaults(tmp_path, capsys, monkeypa
         [
             "estimate-frf",
             tmp_path / "imp" / "time.csv",
-            "--force",
+            "--force-channel",
             "force",
             "--response",
             "a_y_o",

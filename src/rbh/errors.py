@@ -5,7 +5,11 @@ the field, the value and what was expected, in one line, so that the CLI can
 print it and exit with code 2.  The field is what the user wrote: a dotted
 configuration key (``support.thickness``) or the name of a Python parameter
 (``weight``, ``params[k_pu]``); the command line maps parameter names to its
-options (``--weight``, ``--params k_pu``) when it prints the error.
+options (``--weight``, ``--params k_pu``) when it prints the error.  An
+expectation that points to another parameter names it in backquotes
+(``"... or `amplitude` for the vibration"``); the command line prints that
+parameter's option there (``--amplitude``).  Library text never names a
+command-line option itself.
 
 Warnings are :class:`RbhWarning` and, by kind, one of its subclasses, so that
 a user can filter one kind::

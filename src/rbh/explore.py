@@ -409,7 +409,7 @@ function update() {
   document.getElementById("margin_req").textContent = (100 * m).toFixed(0);
   document.getElementById("band").textContent = `${(f_run * (1 - m)).toFixed(2)} – ${(f_run * (1 + m)).toFixed(2)}`;
   let sep = Infinity;
-  for (const mo of ms) sep = Math.min(sep, Math.abs(mo.f_n - f_run) / mo.f_n);
+  for (const mo of ms) sep = Math.min(sep, Math.abs(mo.f_n - f_run) / f_run);  // as rbh speed: relative to the excitation
   const el = document.getElementById("sep");
   el.textContent = isFinite(sep) ? `${(100 * sep).toFixed(1)} % ${sep >= m ? "(clear)" : "(TOO CLOSE: below " + (100 * m).toFixed(0) + " %)"}` : "no mode";
   el.className = sep >= m ? "ok" : "bad";

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .errors import InputError, RbhWarning
+from .errors import DataWarning, InputError
 
 __all__ = [
     "COHERENCE_TOLERANCE",
@@ -90,7 +90,7 @@ def clean_lines(f_hz, H, coherence, name: str):
         warnings.warn(
             f"{name}: {int(bad.sum())} line{'s' if bad.sum() > 1 else ''} NaN, infinite or exactly zero "
             f"dropped (at {_lines_text(f, bad)})",
-            RbhWarning,
+            DataWarning,
         )
         keep = ~bad
         f, h = f[keep], h[keep]
@@ -186,7 +186,7 @@ class FRFData:
                 warnings.warn(
                     f"{name} {self.label}: coherence outside [0, 1] by at most {np.max(np.abs(c[near] - np.clip(c[near], 0, 1))):.2g} "
                     f"at {int(near.sum())} lines (round-off within the tolerance {tol:g}): clipped",
-                    RbhWarning,
+                    DataWarning,
                 )
             c[near] = np.clip(c[near], 0.0, 1.0)
             bad = ~np.isfinite(c) | (c > 1 + tol) | (c < -tol)
@@ -194,7 +194,7 @@ class FRFData:
                 warnings.warn(
                     f"{name} {self.label}: coherence physically meaningless (outside [0, 1] by more than "
                     f"{tol:g}) at {_lines_text(f, bad)}: refused if used (choose a band without them)",
-                    RbhWarning,
+                    DataWarning,
                 )
             object.__setattr__(self, "coherence", c)
             object.__setattr__(self, "info", {**self.info, "_coherence_checked": True})

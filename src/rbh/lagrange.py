@@ -203,13 +203,13 @@ class Equations:
         if omega is None:
             if not system.is_constant:
                 raise InputError(
-                    "frequency",
+                    "omega",
                     None,
-                    "a frequency: the model's coefficients depend on frequency (e.g. --frequency 68Hz)",
+                    "a frequency `omega` (rad/s): the model's coefficients depend on frequency",
                 )
             omega = 0.0
         if not (np.isfinite(omega) and omega >= 0):
-            raise InputError("frequency", omega, "a finite frequency >= 0")
+            raise InputError("omega", omega, "a finite frequency >= 0 (rad/s)")
         vals: dict = {}
         for node, m in system.masses.items():
             sym = _mass_symbol(node)

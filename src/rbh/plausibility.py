@@ -4,7 +4,7 @@ A bare number for a dimensional quantity is SI (``support.thickness = 4`` is
 4 m).  That is documented, but a user who meant millimetres gets a 1.6 Hz
 first mode without a word; so every such field is noted once per process
 (:func:`bare_si_notes`, printed by the CLI on stderr), and values outside a
-plausible range for what they describe get an :class:`rbh.errors.RbhWarning`
+plausible range for what they describe get an :class:`rbh.errors.ValidityWarning`
 (:func:`check`).  Neither changes a result.
 """
 
@@ -15,7 +15,7 @@ import contextlib
 import math
 import warnings
 
-from .errors import RbhWarning
+from .errors import ValidityWarning
 from .units import DIMENSIONS
 
 __all__ = ["PLAUSIBLE", "bare_si_notes", "check", "derived_inputs", "remember_bare_numbers"]
@@ -98,7 +98,7 @@ CLEARANCE_SHARE = 0.01
 
 
 def _warn(text: str) -> None:
-    warnings.warn(f"implausible value: {text}", RbhWarning, stacklevel=3)
+    warnings.warn(f"implausible value: {text}", ValidityWarning, stacklevel=3)
 
 
 def check(seen: dict, machine) -> None:

@@ -10,7 +10,7 @@ rates -lambda (1/s).  An eigenvalue with Re(lambda) > 0 grows: the system is
 *unstable* (``ModalResult.unstable``): a real one is a divergence (an
 indefinite stiffness), an oscillatory one a flutter (zeta < 0; it stays in
 ``modes`` too).  Such roots are never reported as decay rates or 0 Hz modes,
-and :func:`modal` warns (:class:`rbh.errors.RbhWarning`).
+and :func:`modal` warns (:class:`rbh.errors.ModelWarning`).
 
 Undamped modes solve K phi = omega^2 M phi.  For a symmetric K (to round-off)
 this is the symmetric-definite problem (``scipy.linalg.eigh``): real
@@ -49,7 +49,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import RbhWarning
+from ..errors import ModelWarning
 from ..system import System
 from .eigen import (  # noqa: F401  (re-exported: tests and callers import the helpers from here)
     _align_degenerate,
@@ -86,7 +86,7 @@ def modal(system: System) -> ModalResult:
 
     Warns
     -----
-    RbhWarning
+    ModelWarning
         When a root grows (an indefinite or circulatory stiffness).
 
     Notes
@@ -176,14 +176,14 @@ def modal(system: System) -> ModalResult:
     )
     if unstable:
         warnings.warn(
-            "the system is unstable (" + "; ".join(u.describe() for u in unstable) + ")", RbhWarning, stacklevel=2
+            "the system is unstable (" + "; ".join(u.describe() for u in unstable) + ")", ModelWarning, stacklevel=2
         )
     elif undamped_unstable:
         warnings.warn(
             "the undamped problem is unstable ("
             + "; ".join(u.describe() for u in undamped_unstable)
             + "); the damping stabilises the system",
-            RbhWarning,
+            ModelWarning,
             stacklevel=2,
         )
     return result

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import RbhWarning
+from ..errors import NumericalWarning
 from ..system import System
 from .eigen import (
     _EPS,
@@ -162,7 +162,7 @@ def _iterated_undamped(system: System, notes: list):
                 f"two undamped starts converged on one root near {at(t.s) / 2 / np.pi:.4g} Hz; "
                 "one undamped root is missing"
             )
-            warnings.warn(notes[-1], RbhWarning, stacklevel=3)
+            warnings.warn(notes[-1], NumericalWarning, stacklevel=3)
             continue
         w2 = complex(t.s**2)
         floor = _floor([w2]) + 8 * _EPS * float(np.max(np.abs(s0)) ** 2)
@@ -264,7 +264,7 @@ def _iterated_modes(system: System, starts, notes: list):
                 warnings.warn(
                     f"modal: {what} lost its oscillatory partner but has {got[id(t)]} real root(s) "
                     f"at {omega / 2 / np.pi:.4g} Hz",
-                    RbhWarning,
+                    NumericalWarning,
                     stacklevel=3,
                 )
     return modes, rates, unstable

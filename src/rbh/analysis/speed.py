@@ -12,7 +12,7 @@ For each excitation frequency f_e and each damped mode (f_n, zeta) rbh
 reports the separation margin SM = |f_n - f_e| / f_e, the mode's
 amplification factor AF = 1/(2 zeta), and flags pairs closer than the
 required margin (default 15 %, a common rule of thumb; standards such as
-API 684 scale it with AF — set ``--margin`` to the one you design to).  It
+API 684 scale it with AF — set ``margin`` to the one you design to).  It
 also gives the force transmitted to the foundation per unit force at the
 shaft at each excitation frequency (below 1: the layer isolates).
 """
@@ -130,7 +130,7 @@ class SpeedResult(Result):
             )
         lines.append(
             "AF: amplification factor 1/(2 zeta) of the nearest mode; |T|: force transmissibility "
-            "|F_foundation / F_shaft| at the excitation; margin: |f - f_n| / f_n"
+            "|F_foundation / F_shaft| at the excitation; margin: |f_n - f| / f (f: the excitation)"
         )
         if any(name in self.excitations for name in ("FTF (cage)", "BPFO", "BPFI")):
             lines.append(
@@ -155,7 +155,8 @@ class SpeedResult(Result):
             ax.plot(60 * s, fe / self.speed_hz * s, label=name)
         for m in self.modes:
             ax.axhline(m.f_n_hz, color="k", lw=0.8, alpha=0.6)
-            ax.axhspan(m.f_n_hz * (1 - self.margin), m.f_n_hz * (1 + self.margin), color="r", alpha=0.08)
+            # the excitations f too close to this mode, |f_n - f| < margin f (the margin is relative to f)
+            ax.axhspan(m.f_n_hz / (1 + self.margin), m.f_n_hz / (1 - self.margin), color="r", alpha=0.08)
         ax.axvline(60 * self.speed_hz, color="gray", ls="--", label="running speed")
         ax.set_xlabel("shaft speed [rpm]")
         ax.set_ylabel("frequency [Hz]")

@@ -377,7 +377,7 @@ def self_heating(
                 "unbalance",
                 None,
                 "an [unbalance] section (grade, eccentricity or moment) or "
-                "--amplitude for the vibration that heats the layer",
+                "`amplitude` for the vibration that heats the layer",
             )
     elif not (math.isfinite(amplitude) and amplitude > 0):
         raise InputError("amplitude", amplitude, "a vibration amplitude > 0 (e.g. '50 um')")

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -12,15 +14,20 @@ from ..errors import InputError
 
 __all__ = [
     "add_config_arguments",
+    "add_deprecated_option",
     "add_frequency_arguments",
     "add_output_arguments",
+    "deprecated",
     "check_output_path",
     "emit",
     "frequencies_from_args",
     "finish",
+    "in_option_terms",
     "machine_from_args",
     "output_dir",
+    "option_text",
     "output_paths",
+    "parse_margin",
 ]
 
 
@@ -149,3 +156,137 @@ def frequencies_from_args(args, settings):
 
 def emit(text: str) -> None:
     sys.stdout.write(text if text.endswith("\n") else text + "\n")
+
+
+#: a library parameter named, in backquotes, in an error's text: `force`, `clip_run`, `params[k_pu]`
+_PARAMETER = re.compile(r"`([A-Za-z_]\w*)((?:\[[^\]`]*\])?)`")
+
+#: library parameter names whose option is spelt differently (the rest map by argparse's dest); the same
+#: table as rbh.cli.PARAMETER_OPTIONS, which maps an error's field (this module may not import rbh.cli)
+PARAMETER_OPTIONS = {
+    "reference_frequency_hz": "--frequency",
+    "speed_hz": "--speed",
+    "mapping": "--map",
+    "override": "--set",
+    "overrides": "--set",
+}
+
+
+def option_text(text: str, parser: argparse.ArgumentParser | None) -> str:
+    """``text`` with the library parameters it names in backquotes spelt as the command's options.
+
+    The library's messages name its parameters (``"... with `force` ..."``, see
+    :mod:`rbh.errors`); a parameter the command has an option for becomes that
+    option (``--force``; ``params[k_pu]`` -> ``--params k_pu``), any other loses
+    its quotes.  A former spelling of an option is never the one printed.
+    """
+    options = {}
+    for a in parser._actions if parser is not None else ():
+        if a.option_strings and a.help != argparse.SUPPRESS:
+            options[a.dest] = max(a.option_strings, key=len)
+    known = set(options.values())
+
+    def spell(m):
+        name, index = m.group(1), m.group(2)
+        option = options.get(name) or (PARAMETER_OPTIONS.get(name) if PARAMETER_OPTIONS.get(name) in known else None)
+        if option is None:
+            return name + index
+        return option + (f" {index[1:-1]}" if index else "")
+
+    return _PARAMETER.sub(spell, text)
+
+
+def in_option_terms(run, parser: argparse.ArgumentParser):
+    """A command's ``run`` whose library errors name, in their text, the command's options.
+
+    Use as ``p.set_defaults(func=in_option_terms(run, p))``.  (:func:`rbh.cli.main`
+    maps the error's field; this maps the parameters its text names, e.g. the
+    expectation ``"... (`force` replaces ...)"`` becomes ``"... (--force replaces ...)"``.)
+    """
+
+    @functools.wraps(run)
+    def wrapped(args):
+        try:
+            return run(args)
+        except InputError as exc:
+            if "`" not in str(exc.expected):
+                raise
+            raise InputError(exc.field, exc.value, option_text(str(exc.expected), parser)) from None
+
+    return wrapped
+
+
+class _DeprecatedOption(argparse.Action):
+    """A former spelling of an option: does what the new spelling does and says so in one line on stderr."""
+
+    def __init__(self, option_strings, dest, new: str, **kwargs):
+        self.new = new
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, self.const if self.nargs == 0 else values)
+        deprecated(f"{parser.prog}: {option_string} is deprecated and will be removed in the next release; use {self.new}")
+
+
+def deprecated(text: str) -> None:
+    """Say, in one line on stderr, that a spelling still works but will not in the next release.
+
+    A command-line matter (the library's names do not change), so it is
+    written directly rather than as a Python warning: it is shown once, also
+    while the arguments are parsed, and never turns into an error.
+    """
+    sys.stderr.write(f"rbh: warning: {text}\n")
+
+
+def add_deprecated_option(
+    p: argparse.ArgumentParser, old: str, new: str, dest: str, flag: bool = False, **kwargs
+) -> None:
+    """Accept ``old``, the former spelling of the option ``new`` (stored in ``dest``), for one more release.
+
+    The old spelling works as before (same value, same exit code) and prints
+    ``rbh: warning: rbh CMD: OLD is deprecated ...; use NEW`` on stderr; it is
+    left out of ``--help``.  ``flag``: an option without a value (``store_true``).  Add it before
+    ``new``, so that an error about ``dest`` is reported under the new spelling
+    (:func:`rbh.cli.option_field` takes the last option of a destination).  Other keywords
+    (``choices``) are argparse's.
+    """
+    p.add_argument(
+        old,
+        dest=dest,
+        action=_DeprecatedOption,
+        new=new,
+        nargs=0 if flag else None,
+        const=True if flag else None,
+        default=argparse.SUPPRESS,
+        help=argparse.SUPPRESS,
+        **kwargs,
+    )
+
+
+def parse_margin(text: str, option: str = "--margin", bare_percent: bool = False) -> float:
+    """A required separation margin |f - f_n| / f_n as a fraction: ``0.15`` or ``"15 %"``.
+
+    ``bare_percent``: a bare number is a percentage, the former meaning of
+    ``rbh speed --margin 15``, kept for one release with a deprecation line.
+    """
+    from ..units import parse_quantity
+
+    expected = "a margin from 0 to 1 (e.g. 0.15) or a percentage below 100 (e.g. '15 %')"
+    try:
+        bare = float(text)
+    except (TypeError, ValueError):
+        bare = None
+    if bare is not None and bare_percent:
+        deprecated(
+            f"{option} {text}: a bare number is read as a percentage ({bare:g} %), as before; write "
+            f"'{bare:g} %' or {bare / 100:g}: from the next release a bare number is a fraction, as everywhere else"
+        )
+        margin = bare / 100
+    else:
+        try:
+            margin = parse_quantity(text, option, "dimensionless")
+        except InputError:
+            raise InputError(option, text, expected) from None
+    if not 0 <= margin < 1:
+        raise InputError(option, text, expected)
+    return margin

@@ -1,4 +1,4 @@
-"""``rbh equations CONFIG [--latex | --markdown | --text] [--numeric] [--full]``: the equations of motion.
+"""``rbh equations CONFIG [--latex | --markdown | --text] [--numeric] [--full] [--out FILE]``: the equations of motion.
 
 Derives T (eq. 2), Pi (eq. 3), R (eq. 4) and Lagrange's equations (eq. 5)
 of the configured model with sympy (:mod:`rbh.lagrange`) and prints them,
@@ -14,7 +14,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..results import atomic_write
 from ..units import parse_quantity
-from .common import add_config_arguments, check_output_path, emit, machine_from_args
+from .common import add_config_arguments, add_deprecated_option, check_output_path, emit, machine_from_args
 
 
 def add_parser(sub):
@@ -52,22 +52,28 @@ def add_parser(sub):
         metavar="F",
         help="with --numeric: frequency (Hz, or with units) at which frequency-dependent coefficients are evaluated",
     )
-    p.add_argument("--output", metavar="FILE", help="write to FILE instead of stdout")
+    # --output names a DOF in rbh frf / fit / modal-fit; the file is --out, as in every other command
+    add_deprecated_option(p, "--output", "--out", dest="out")
+    p.add_argument("--out", metavar="FILE", help="write to FILE (.txt, .md or .tex) instead of stdout")
     p.set_defaults(func=run, format="text")
 
 
 def run(args) -> int:
     from ..lagrange import derive_machine  # sympy is imported only by this command
 
-    out_path = check_output_path(args.output, "--output", (".txt", ".md", ".tex"))
+    out_path = check_output_path(args.out, "--out", (".txt", ".md", ".tex"))
     if out_path is not None and Path(args.config).exists() and out_path.resolve() == Path(args.config).resolve():
-        raise InputError("--output", args.output, "a file other than the configuration it reads")
+        raise InputError("--out", args.out, "a file other than the configuration it reads")
     if args.frequency is not None and not args.numeric:
         raise InputError("--frequency", args.frequency, "to be used with --numeric")
     machine = machine_from_args(args)
     eq = derive_machine(machine, structure="full" if args.full else "auto")
     if args.numeric:
         omega = None
+        if args.frequency is None and not machine.system().is_constant:
+            raise InputError(
+                "--frequency", None, "a frequency (e.g. --frequency 68Hz): the model's coefficients depend on frequency"
+            )
         if args.frequency is not None:
             f = parse_quantity(args.frequency, "--frequency", "frequency", nonnegative=True)
             from ..checks import check_frequency

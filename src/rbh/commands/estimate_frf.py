@@ -1,4 +1,4 @@
-"""``rbh estimate-frf DATA --force COL --response COL``: FRFs (H1/H2/Hv) and coherence from time records.
+"""``rbh estimate-frf DATA --force-channel COL --response COL``: FRFs (H1/H2/Hv) and coherence from time records.
 
 DATA is a CSV (a header row; columns named by the user; the sampling rate
 from ``--fs`` or a time column) or a UFF file of dataset-58 time records
@@ -13,11 +13,11 @@ import warnings
 from pathlib import Path
 
 
-from ..errors import InputError, RbhWarning
+from ..errors import DataWarning, InputError
 from ..identify.estimate import ESTIMATORS, WINDOWS, estimate_frf, signal_unit
 from ..identify.measured import MEASURABLE_KINDS
 from ..units import parse_quantity
-from .common import check_output_path, emit
+from .common import add_deprecated_option, check_output_path, emit, in_option_terms
 
 _DOF = re.compile(r"^[avxd]_([xy]_\w+)$")
 _PREFIX_QUANTITY = {"a": "acceleration", "v": "velocity", "x": "displacement", "d": "displacement"}
@@ -39,7 +39,11 @@ def add_parser(sub):
         "unit handling and checks of the records (clipping, NaN, lengths, double hits).",
     )
     p.add_argument("data", metavar="DATA", help="time records: CSV with a header row, or UFF (.uff/.unv)")
-    p.add_argument("--force", help="force column (CSV) or channel (UFF; default: the force channel)")
+    # --force, in rbh paper and rbh example, replaces an existing output; here it was the force channel
+    add_deprecated_option(p, "--force", "--force-channel", dest="force_channel")
+    p.add_argument(
+        "--force-channel", metavar="COL", help="force column (CSV) or channel (UFF; default: the force channel)"
+    )
     p.add_argument("--response", help="comma-separated response columns/channels (UFF default: all others)")
     p.add_argument("--fs", help="sampling rate, Hz (CSV: default from the time column)")
     p.add_argument(
@@ -98,23 +102,22 @@ def add_parser(sub):
     p.add_argument("--binary", action="store_true", help="write the UFF as binary 58b")
     p.add_argument("--plot", metavar="FILE.png", help="plot magnitude, phase and coherence")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.set_defaults(func=run)
+    p.set_defaults(func=in_option_terms(run, p))
 
 
 def _channels_csv(path: Path, args):
     from ..io.frf_csv import read_time_csv
 
     cols = read_time_csv(path)
-    if not args.force or not args.response:
+    if not args.force_channel or not args.response:
         raise InputError(
-            "--force/--response", None, f"the force and response columns of {path.name} (columns: {', '.join(cols)})"
+            "--force-channel/--response", None, f"the force and response columns of {path.name} (columns: {', '.join(cols)})"
         )
-    names = [args.force] + [r.strip() for r in args.response.split(",")]
+    names = [args.force_channel] + [r.strip() for r in args.response.split(",")]
     for n in names:
         if n not in cols:
-            raise InputError(
-                "--force" if n == args.force else "--response", n, f"a column of {path.name} ({', '.join(cols)})"
-            )
+            field = "--force-channel" if n == args.force_channel else "--response"
+            raise InputError(field, n, f"a column of {path.name} ({', '.join(cols)})")
     n_samples = len(cols[names[0]][0])
     fs_given = parse_quantity(args.fs, "--fs", "frequency", positive=True) if args.fs else None
     fs = fs_given
@@ -126,7 +129,10 @@ def _channels_csv(path: Path, args):
         t, unit = cols[args.time_column]
         factor = parse_quantity(f"1 {unit}", args.time_column, "time") if unit else 1.0
         resolution = printed_resolution(cols.text[args.time_column]) * factor
-        fs_t, how = sampling_rate(t * factor, resolution, f"{path.name}: time column {args.time_column!r}")
+        try:
+            fs_t, how = sampling_rate(t * factor, resolution, f"{path.name}: time column {args.time_column!r}")
+        except InputError as exc:  # the way out is the command's: a rate given instead of the column
+            raise InputError(exc.field, exc.value, f"{exc.expected} (or give --fs RATE with --time-column none)") from None
         how["fs_from"] = f"time column {args.time_column!r}"
         if fs_given is not None and abs(fs_given - fs_t) > 1e-6 * fs_t:
             raise InputError(
@@ -137,8 +143,8 @@ def _channels_csv(path: Path, args):
         fs = fs_t
     if fs is None:
         raise InputError("--fs", None, f"a sampling rate (no time column {args.time_column!r} in {path.name})")
-    force, funit = cols[args.force]
-    _overrides("--force-unit", args.force_unit, funit, args.force)
+    force, funit = cols[args.force_channel]
+    _overrides("--force-unit", args.force_unit, funit, args.force_channel)
     funit = args.force_unit or funit or "N"
     _, ffac = signal_unit(funit, "--force-unit", ("force",))
     responses, quantities, outputs = {}, {}, {}
@@ -182,7 +188,7 @@ def _overrides(option: str, given: str | None, file_unit: str | None, channel: s
         warnings.warn(
             f"{option} {given} overrides the unit the file gives {channel} ({file_unit}): its samples "
             f"are read as {given}",
-            RbhWarning,
+            DataWarning,
         )
 
 
@@ -205,12 +211,12 @@ def _channels_uff(path: Path, args):
             )
         return hits[0]
 
-    if args.force:
-        fch = find(args.force, "--force")
+    if args.force_channel:
+        fch = find(args.force_channel, "--force-channel")
     else:
         forces = [c for c in chans if c.quantity == "force"]
         if len(forces) != 1:
-            raise InputError("--force", None, f"the force channel (the file has {len(forces)} force channels)")
+            raise InputError("--force-channel", None, f"the force channel (the file has {len(forces)} force channels)")
         fch = forces[0]
     rch = (
         [find(r.strip(), "--response") for r in args.response.split(",")]
@@ -280,7 +286,7 @@ def run(args) -> int:
         how = {"fs_from": "the UFF records' sampling interval"}
     else:
         force, responses, quantities, outputs, fs, n, how = _channels_csv(path, args)
-    force_map = _mapping(args.map).get(args.force) if args.force else None
+    force_map = _mapping(args.map).get(args.force_channel) if args.force_channel else None
     if force_map is not None:  # --map force=-y_i: a hammer/load cell mounted the other way round
         uff_input = uff_input or force_map[0]
         force = force * force_map[1]

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import InputError
-from .common import add_config_arguments, check_output_path, machine_from_args
+from .common import add_config_arguments, check_output_path, machine_from_args, parse_margin
 
 
 def add_parser(sub):
@@ -21,10 +20,15 @@ def add_parser(sub):
     add_config_arguments(p)
     p.add_argument("--out", required=True, metavar="FILE.html", help="the page to write")
     p.add_argument(
-        "--speed", metavar="SPEED", help="initial running speed (rpm, Hz or with units; default: half of [frf] fmax)"
+        "--speed",
+        metavar="SPEED",
+        help="initial running speed, e.g. '1500 rpm' (a bare number is rev/s, Hz; default: half of [frf] fmax)",
     )
     p.add_argument(
-        "--margin", default="0.15", metavar="M", help="required separation margin |f - f_n| / f_n (default 0.15)"
+        "--margin",
+        default="0.15",
+        metavar="M",
+        help="required separation margin |f_n - f| / f of the running speed f, a fraction or a percentage (default 0.15 = '15 %%')",
     )
     p.set_defaults(func=run)
 
@@ -35,12 +39,7 @@ def run(args) -> int:
     from ..units import parse_speed
 
     out = check_output_path(args.out, "--out", (".html",))
-    try:
-        margin = float(args.margin)
-    except ValueError:
-        raise InputError("--margin", args.margin, "a number between 0 and 1") from None
-    if not 0 <= margin < 1:
-        raise InputError("--margin", args.margin, "a number between 0 and 1")
+    margin = parse_margin(args.margin)
     speed_rpm = None if args.speed is None else 60.0 * parse_speed(args.speed, "--speed", allow_zero=True)
     machine = machine_from_args(args)
     page = render_page(explore_data(machine, speed_rpm, margin))

@@ -1,4 +1,4 @@
-"""``rbh modal-fit DATA [--band 150:300] [--orders 2:40]``: modes from measured FRFs alone (LSCF + LSFD).
+"""``rbh modal-fit DATA [--band 150:300] [--model-orders 2:40]``: modes from measured FRFs alone (LSCF + LSFD).
 
 DATA is one or more UFF (dataset 58) or CSV FRF files on one frequency
 grid.  No model is needed: natural frequencies, damping ratios and residues
@@ -12,7 +12,7 @@ from __future__ import annotations
 from ..errors import InputError
 from ..frfdata import MEASURABLE_KINDS
 from ..identify.modal_fit import modal_fit
-from .common import check_output_path, finish
+from .common import add_deprecated_option, check_output_path, finish, in_option_terms
 from .simulate_test import parse_band
 
 
@@ -25,7 +25,11 @@ def add_parser(sub):
     )
     p.add_argument("measured", nargs="+", metavar="DATA", help="measured FRFs: .uff/.unv (dataset 58) or .csv")
     p.add_argument("--band", help="frequency band FMIN:FMAX, Hz (default: the data's range)")
-    p.add_argument("--orders", default="2:40", help="LSCF model orders MIN:MAX, even (default 2:40)")
+    # --orders are multiples of the running speed in rbh speed; these are the orders of the LSCF model
+    add_deprecated_option(p, "--orders", "--model-orders", dest="model_orders")
+    p.add_argument(
+        "--model-orders", default="2:40", metavar="MIN:MAX", help="LSCF model orders MIN:MAX, even (default 2:40)"
+    )
     p.add_argument(
         "--map",
         action="append",
@@ -43,7 +47,7 @@ def add_parser(sub):
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--csv", metavar="FILE", help="write the modes (f_n_hz, zeta, ...) as CSV")
     p.add_argument("--plot", metavar="FILE.png", help="stabilisation diagram")
-    p.set_defaults(func=run)
+    p.set_defaults(func=in_option_terms(run, p))
 
 
 def parse_orders(text: str) -> tuple[int, int]:
@@ -51,9 +55,9 @@ def parse_orders(text: str) -> tuple[int, int]:
     try:
         lo, hi = (int(v) for v in text.split(":"))
     except ValueError:
-        raise InputError("--orders", text, "MIN:MAX, two even integers, e.g. 2:40") from None
+        raise InputError("--model-orders", text, "MIN:MAX, two even integers, e.g. 2:40") from None
     if lo < 2 or lo % 2 or hi % 2 or hi < lo + 4:
-        raise InputError("--orders", text, "even orders MIN >= 2 and MAX >= MIN + 4, e.g. 2:40")
+        raise InputError("--model-orders", text, "even orders MIN >= 2 and MAX >= MIN + 4, e.g. 2:40")
     return lo, hi
 
 
@@ -61,7 +65,7 @@ def run(args) -> int:
     from .fit import read_measured
 
     paths = (check_output_path(args.csv, "--csv", (".csv",)), check_output_path(args.plot, "--plot", (".png",)))
-    lo, hi = parse_orders(args.orders)
+    lo, hi = parse_orders(args.model_orders)
     band = parse_band(args.band, "--band") if args.band else None
     frfs = read_measured(args.measured, args.map, args.kind, args.output, args.input)
     result = modal_fit(frfs, band, max_order=hi, min_order=lo)

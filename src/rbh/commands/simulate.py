@@ -8,7 +8,10 @@ from __future__ import annotations
 
 from ..errors import InputError
 from ..units import parse_quantity
-from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths
+from .common import add_config_arguments, add_deprecated_option, add_output_arguments, finish, machine_from_args, output_paths
+
+
+CONTACT_MODES = ("frozen", "cage-averaged", "rotating-cage")
 
 
 def add_parser(sub):
@@ -28,9 +31,9 @@ def add_parser(sub):
         help="shaft speed: '25 Hz', '1500 rpm', or a run-up 'FROM:TO' (e.g. '5 Hz:60 Hz'); "
         "default [nonlinear] speed, else 0",
     )
-    p.add_argument(
-        "--mode", choices=["frozen", "cage-averaged", "rotating-cage"], help="contact mode (default: [nonlinear] mode)"
-    )
+    # the contact mode is --contact-mode as in rbh nonlinear-modes (whose --mode is the number of a linear mode)
+    add_deprecated_option(p, "--mode", "--contact-mode", dest="contact_mode", choices=CONTACT_MODES)
+    p.add_argument("--contact-mode", choices=CONTACT_MODES, help="contact mode (default: [nonlinear] mode)")
     p.add_argument(
         "--forcing-frequency", help="frequency of the [[forcing]] forces, Hz (default: [nonlinear] forcing_frequency)"
     )
@@ -86,7 +89,7 @@ def run(args) -> int:
         speed = settings.speed_hz or 0.0
     if ff is None:
         ff = settings.forcing_frequency_hz
-    model = build_model(machine, mode=args.mode)
+    model = build_model(machine, mode=args.contact_mode)
     result = simulate(
         model, t_end, speed, forcing_frequency_hz=ff, initial=args.initial, rtol=args.rtol, method=args.method
     )

@@ -151,7 +151,7 @@ def run(args) -> int:
         f"noise {100 * s['noise_fraction_of_rms']:g} % RMS, seed {s['seed']}",
         "true modes: " + ", ".join(f"{m.f_n_hz:.3f} Hz (zeta {m.zeta:.4f})" for m in modes.modes),
         f"wrote {', '.join(str(out / f) for f in FILES)}",
-        f"next: rbh estimate-frf {out / 'time.csv'} --force force --response "
+        f"next: rbh estimate-frf {out / 'time.csv'} --force-channel force --response "
         + ",".join(f"a_{d}" for d in test.accelerations)
         + f" --input-dof {s['input_dof']} --save frf.uff",
     ]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from ..analysis.speed import speed_check
 from ..errors import InputError
 from ..units import parse_speed
-from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths
+from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths, parse_margin
 
 
 def add_parser(sub):
@@ -19,7 +19,12 @@ def add_parser(sub):
     add_config_arguments(p)
     p.add_argument("--speed", required=True, help="running speed, e.g. '1500 rpm' or '25 Hz'")
     p.add_argument("--orders", default="1,2", help="multiples of the speed to check (default 1,2)")
-    p.add_argument("--margin", default="15", help="required separation margin in %% (default 15)")
+    p.add_argument(
+        "--margin",
+        default="15 %",
+        help="required separation margin |f_n - f| / f of each excitation f, a fraction or a percentage (default '15 %%'; "
+        "a bare number is still read as %% in this release, and is deprecated)",
+    )
     add_output_arguments(
         p, "one JSON object on stdout", "write every (excitation, mode) pair as CSV", "interference diagram"
     )
@@ -30,13 +35,9 @@ def run(args) -> int:
     paths = output_paths(args)
     try:
         orders = [float(o) for o in args.orders.split(",")]
-        margin = float(args.margin) / 100
     except ValueError:
-        raise InputError(
-            "--orders/--margin",
-            f"{args.orders} / {args.margin}",
-            "comma-separated numbers (orders) and a number in % (margin)",
-        ) from None
+        raise InputError("--orders", args.orders, "comma-separated numbers, e.g. 1,2") from None
+    margin = parse_margin(args.margin, bare_percent=True)
     machine = machine_from_args(args)
     fx, fy = machine.load.vector
     force_dof = "x_i" if abs(fx) > abs(fy) else "y_i"  # along Q (y for no load)

@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from ..errors import DataWarning, InputError, RbhWarning
+from ..errors import DataWarning, InputError
 from ..frfdata import KINDS, MEASURABLE_KINDS, FRFData, FRFSet, kind_power
 from ..io.signals import signal_unit
 from ..results import Result, finish_plot, plot_axes
@@ -118,7 +118,7 @@ def check_channel(x: np.ndarray, name: str, fs: float, clip_run: int = 3, full_s
                 raise InputError(
                     name,
                     f"a flat top at {extreme:g} ({n_at} samples, {run} in a row, first at t = {j / fs:.6g} s)",
-                    "an unclipped record (reduce the gain or the excitation level; --clip-run 0 disables this check)",
+                    "an unclipped record (reduce the gain or the excitation level; `clip_run` 0 disables this check)",
                 )
 
 
@@ -203,7 +203,7 @@ def find_impacts(
         raise InputError(
             "force",
             f"too short: no impact is followed by a full record ({nperseg / fs:.4g} s, {nperseg} samples) of data",
-            "a longer recording after the last hit or a shorter record (coarser --df)",
+            "a longer recording after the last hit or a shorter record (coarser `df`)",
         )
     return hits
 
@@ -245,7 +245,7 @@ def _pretrigger_offsets(force: np.ndarray, hits, nperseg: int, fs: float) -> np.
         warnings.warn(
             f"force offset {offsets.mean():.4g} (up to {100 * rel.max():.0f} % of the peak) removed from "
             "each impact record (the mean before its pulse)",
-            RbhWarning,
+            DataWarning,
         )
     return offsets
 

@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis.modal import modal
-from ..errors import InputError, RbhWarning
+from ..errors import InputError, NumericalWarning
 from ..frfdata import MEASURABLE_KINDS, FRFData
 from ..progress import Progress
 from ..results import Result, finish_plot, plot_axes
@@ -483,7 +483,7 @@ def fit_frfs(
     per_frf = _goodness(frf_list, fitted, fm.weights)
     new_notes = _fit_notes(per_frf, redchi, weight, frf_list)
     for note in new_notes:
-        warnings.warn(note, RbhWarning)
+        warnings.warn(note, NumericalWarning)
     notes += new_notes
     uncertainty = _uncertainty_text(weight, gain, frfs, robust)
     mm, mm_err = None, ""
@@ -536,7 +536,7 @@ def _checked_frfs(measured, system0) -> list:
             raise InputError(
                 "MEASURED",
                 f"{f.label} ({f.source})",
-                "an FRF mapped onto model DOFs (give --map, e.g. --map 2+Y=y_o --map 1+Y=y_i)",
+                "an FRF mapped onto model DOFs (give `mapping`, e.g. 2+Y=y_o and 1+Y=y_i)",
             )
         if f.kind not in MEASURABLE_KINDS:
             raise InputError("MEASURED", f.kind, "a receptance, mobility or accelerance")
@@ -560,7 +560,7 @@ def _start_and_bounds(param, names, start, bounds):
                 f"params[{n}]",
                 x0[j],
                 "a parameter whose starting value is > 0 (the fit works in "
-                f"log scale; give one with --start {n}=VALUE)",
+                f"log scale; give one with `start` {n}=VALUE)",
             )
     lower, upper = x0 / 100.0, x0 * 100.0
     for n, (a, b) in (bounds or {}).items():
@@ -596,8 +596,8 @@ def _fit_notes(per_frf, redchi, weight, frfs) -> list:
         if d["nrmse_weighted"] > _NO_FIT_NRMSE:
             notes.append(
                 f"the model does not fit {label} (weighted NRMSE {d['nrmse_weighted']:.3g}: no better than "
-                f"zero; FRAC {d['frac']:.3g}): check the polarity of the sensors (--map COL=-DOF or "
-                "--map=-DOF flips one) and the DOF mapping (--map 2+Y=y_o ...)"
+                f"zero; FRAC {d['frac']:.3g}): check the polarity of the sensors (a mapping COL=-DOF or "
+                "-DOF flips one) and the DOF mapping (e.g. 2+Y=y_o)"
             )
     if weight == "coherence" and (redchi > 3 or redchi < 1 / 3):
         # with 1/sigma weights chi^2/dof ~ 1 +/- sqrt(2/dof); far outside, the weights misstate the noise

@@ -132,7 +132,7 @@ def sampling_rate(t: np.ndarray, resolution: np.ndarray, name: str) -> tuple[flo
         raise InputError(
             name,
             f"time {t[j + 1]:.9g} s after {t[j]:.9g} s (row {j + 2})",
-            "strictly increasing times (or give --fs RATE with --time-column none)",
+            "strictly increasing times",
         )
     k = np.arange(n, dtype=float)
     tol = np.maximum(resolution, 2.0**-24 * np.abs(t)) * 1.0001
@@ -151,7 +151,7 @@ def sampling_rate(t: np.ndarray, resolution: np.ndarray, name: str) -> tuple[flo
             name,
             f"time {t[j]:.10g} s (row {j + 2}) is {abs(resid[j]):.3g} s off a uniform grid of "
             f"step {dt_ls:.9g} s (the column is printed to {np.median(resolution):.2g} s)",
-            "uniformly sampled times (one sampling rate), or give the rate with --fs RATE --time-column none",
+            "uniformly sampled times (one sampling rate)",
         )
     fs = 1.0 / dt_ls
     for digits in range(1, 13):
@@ -251,12 +251,12 @@ def read_frf_csv(
         if unit:
             k, factor = frf_unit(unit, f"{path}: {label}")
             if kind is not None and kind != k:
-                raise InputError("--kind", kind, f"the kind of the file's unit [{unit}] ({k})")
+                raise InputError("kind", kind, f"the kind of the file's unit [{unit}] ({k})")
         else:
             if kind is None:
-                raise InputError("measured", f"{path}: {label}", "an FRF unit in the header (e.g. re [m/N]) or --kind")
+                raise InputError("measured", f"{path}: {label}", "an FRF unit in the header (e.g. re [m/N]) or `kind`")
             if kind not in MEASURABLE_KINDS:
-                raise InputError("--kind", kind, "one of " + ", ".join(MEASURABLE_KINDS))
+                raise InputError("kind", kind, "one of " + ", ".join(MEASURABLE_KINDS))
             k, factor = kind, 1.0
         if "re" in cols and "im" in cols:
             H = data[:, cols["re"][0]] + 1j * data[:, cols["im"][0]]

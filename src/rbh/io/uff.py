@@ -44,7 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError, RbhWarning
+from ..errors import DataWarning, InputError, RbhWarning
 from ..frfdata import FRFData, as_frfs, clean_lines, code_text, dof_code, kind_power
 from .signals import signal_unit
 
@@ -142,7 +142,7 @@ def _normalise(data: bytes) -> bytes:
             if declared != nbytes:
                 warnings.warn(
                     f"UFF 58b: header declares {declared} bytes, the record layout gives {nbytes}; using the layout",
-                    RbhWarning,
+                    DataWarning,
                 )
             payload = data[body : body + nbytes]
             if len(payload) != nbytes:
@@ -352,7 +352,7 @@ def read_uff(path: str | os.PathLike, kind: str | None = None) -> tuple[list[FRF
                         "uff",
                         name,
                         "an FRF whose kind is known: its ordinate data type is 0 "
-                        "(unknown) and its unit labels do not say; give --kind "
+                        "(unknown) and its unit labels do not say; give `kind` "
                         "receptance, mobility or accelerance",
                     )
                 if got is not None and kind is not None and got != kind:
@@ -367,7 +367,7 @@ def read_uff(path: str | os.PathLike, kind: str | None = None) -> tuple[list[FRF
                     "uff",
                     name,
                     "an FRF of displacement (8), velocity (11) or acceleration (12) per "
-                    f"force, or of unknown type 0 with --kind (ordinate data type {spec})",
+                    f"force, or of unknown type 0 with `kind` (ordinate data type {spec})",
                 )
             if den not in (0, 13):
                 raise InputError("uff", name, f"an FRF per force (denominator data type 13, got {den})")

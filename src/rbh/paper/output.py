@@ -532,32 +532,32 @@ def check_out_dir(out: str | os.PathLike, force: bool) -> Path:
     given = str(out)
     out = Path(out)
     if out.exists() and not out.is_dir():
-        raise InputError("--out", given, "a directory (a file of that name exists)")
+        raise InputError("out", given, "a directory (a file of that name exists)")
     cwd = Path.cwd().resolve()
     if out.resolve() == cwd or out.resolve() in cwd.parents:
-        raise InputError("--out", given, "a new or empty sub-directory, not the working directory or a parent of it")
+        raise InputError("out", given, "a new or empty sub-directory, not the working directory or a parent of it")
     if out.is_dir():
         entries = {p.name for p in out.iterdir()}
         if entries and not force and MARKER not in entries:
             raise InputError(
-                "--out",
+                "out",
                 given,
                 "an empty or new directory (it is not empty and has no "
-                f"{MARKER} marker of an earlier rbh paper run: add --force to replace "
-                "rbh paper's files in it, or choose another --out)",
+                f"{MARKER} marker of an earlier rbh paper run: `force` replaces "
+                "rbh paper's files in it; or choose another `out`)",
             )
         foreign = sorted(entries - set(FILES) - {MARKER})
         if foreign:
             raise InputError(
-                "--out",
+                "out",
                 given,
                 "a directory holding only rbh paper's files (it also holds "
                 f"{', '.join(foreign[:3])}{' ...' if len(foreign) > 3 else ''}; "
-                "--force replaces nothing else)",
+                "`force` replaces nothing else)",
             )
     existing = next((p for p in [out, *out.parents] if p.exists()), Path("."))
     if not os.access(existing, os.W_OK):
-        raise InputError("--out", given, f"a directory that can be written ({existing} is not writable)")
+        raise InputError("out", given, f"a directory that can be written ({existing} is not writable)")
     return out
 
 
@@ -566,7 +566,7 @@ def write_outputs(files: dict[str, bytes], out: str | os.PathLike, force: bool =
     from ..outputs import commit, make_dir
 
     out = check_out_dir(out, force)
-    make_dir(out.parent, "--out")  # removed again if the command fails and it stays empty
+    make_dir(out.parent, "out")  # removed again if the command fails and it stays empty
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     umask = os.umask(0)
     os.umask(umask)
