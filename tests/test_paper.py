@@ -163,7 +163,7 @@ def test_replacement_of_an_earlier_output_is_all_or_nothing(tmp_path):
 def test_write_outputs_refuses_a_file(tmp_path):
     f = tmp_path / "x"
     f.write_text("hello")
-    with pytest.raises(rbh.InputError, match="--out"):
+    with pytest.raises(rbh.InputError, match="^out: "):  # the parameter (rbh paper prints --out)
         write_outputs({"a": b"1"}, f)
     assert f.read_text() == "hello"
 
