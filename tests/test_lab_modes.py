@@ -71,7 +71,7 @@ def test_modal_fit_command(estimated, tmp_path, capsys, monkeypatch):
     true = rbh.modal(machine.system())
     monkeypatch.setattr(warnings, "showwarning", warnings.showwarning)
     code = cli.main(
-        ["modal-fit", str(path), "--band", "20:400", "--orders", "2:30", "--json", "--plot", str(tmp_path / "stab.png")]
+        ["modal-fit", str(path), "--band", "20:400", "--model-orders", "2:30", "--json", "--plot", str(tmp_path / "stab.png")]
     )
     out = capsys.readouterr()
     assert code == 0, out.err
@@ -84,9 +84,9 @@ def test_modal_fit_command(estimated, tmp_path, capsys, monkeypatch):
     for m in d["modes"]:
         assert set(m["residue_abs"]) == {"y_o/y_i", "y_i/y_i"} and min(m["residue_abs"].values()) > 0
     assert (tmp_path / "stab.png").stat().st_size > 10_000
-    code = cli.main(["modal-fit", str(path), "--orders", "2:4"])
+    code = cli.main(["modal-fit", str(path), "--model-orders", "2:4"])
     out = capsys.readouterr()
-    assert code == 2 and "--orders" in out.err and "Traceback" not in out.err
+    assert code == 2 and out.err.startswith("rbh: error: --model-orders: ") and "Traceback" not in out.err
 
 
 def test_wide_band_on_measured_data(estimated):
