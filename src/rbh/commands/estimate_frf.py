@@ -90,14 +90,14 @@ def add_parser(sub):
         default=3,
         help="samples held at the extreme that count as clipping (default 3; 0 disables)",
     )
-    # --out names a directory in every other command; the file of the FRFs is --save (--out: the old spelling,
-    # kept as an alias for one release)
+    # --out is every command's output path (a file here, as in equations, example, explore and sweep; a directory
+    # where a command writes several files); --save is the same option, both stay
     p.add_argument(
         "--save",
         "--out",
         dest="out",
         metavar="FILE",
-        help="write the FRFs to FILE: .uff/.unv (dataset 58) or .csv (--out: former spelling)",
+        help="write the FRFs to FILE: .uff/.unv (dataset 58) or .csv (--out and --save are the same)",
     )
     p.add_argument("--binary", action="store_true", help="write the UFF as binary 58b")
     p.add_argument("--plot", metavar="FILE.png", help="plot magnitude, phase and coherence")
