@@ -249,8 +249,10 @@ def _warn_categories():
                 and node.func.attr == "warn"
                 and getattr(node.func.value, "id", None) == "warnings"
             ):
-                cat = node.args[1] if len(node.args) > 1 else next(
-                    (k.value for k in node.keywords if k.arg == "category"), None
+                cat = (
+                    node.args[1]
+                    if len(node.args) > 1
+                    else next((k.value for k in node.keywords if k.arg == "category"), None)
                 )
                 found.append((rel, node.lineno, None if cat is None else ast.unparse(cat)))
     return found
@@ -311,10 +313,13 @@ def test_every_plot_takes_path_and_ax_and_nothing_shows():
         n += 1
         args = node.args
         names = [a.arg for a in args.args + args.kwonlyargs]
-        defaults = dict(zip([a.arg for a in args.args][::-1], args.defaults[::-1], strict=False))  # the last parameters have the defaults
+        defaults = dict(
+            zip([a.arg for a in args.args][::-1], args.defaults[::-1], strict=False)
+        )  # the last parameters have the defaults
         defaults.update({a.arg: d for a, d in zip(args.kwonlyargs, args.kw_defaults, strict=True)})
         ok = all(
-            k in names and isinstance(defaults.get(k), ast.Constant) and defaults[k].value is None for k in ("path", "ax")
+            k in names and isinstance(defaults.get(k), ast.Constant) and defaults[k].value is None
+            for k in ("path", "ax")
         )
         if not ok and rel not in PLOT_ELSEWHERE:
             bad.append(f"{rel}:{node.lineno} {node.name}({', '.join(names)})")

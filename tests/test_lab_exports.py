@@ -79,7 +79,19 @@ def test_time_column_uniform_to_its_printed_precision(style, shaker, tmp_path, c
     tt = np.array([float(c) for c in cells])
     assert style != "float32" or np.max(np.abs(np.diff(tt) - 1 / FS)) > 1e-6 / FS
     code, out, err = _cli(
-        ["estimate-frf", path, "--force-channel", "force", "--response", "a_y_o", "--df", "1", "--input-dof", "y_i", "--json"],
+        [
+            "estimate-frf",
+            path,
+            "--force-channel",
+            "force",
+            "--response",
+            "a_y_o",
+            "--df",
+            "1",
+            "--input-dof",
+            "y_i",
+            "--json",
+        ],
         capsys,
         monkeypatch,
     )

@@ -71,7 +71,17 @@ def test_modal_fit_command(estimated, tmp_path, capsys, monkeypatch):
     true = rbh.modal(machine.system())
     monkeypatch.setattr(warnings, "showwarning", warnings.showwarning)
     code = cli.main(
-        ["modal-fit", str(path), "--band", "20:400", "--model-orders", "2:30", "--json", "--plot", str(tmp_path / "stab.png")]
+        [
+            "modal-fit",
+            str(path),
+            "--band",
+            "20:400",
+            "--model-orders",
+            "2:30",
+            "--json",
+            "--plot",
+            str(tmp_path / "stab.png"),
+        ]
     )
     out = capsys.readouterr()
     assert code == 0, out.err

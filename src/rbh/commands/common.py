@@ -225,7 +225,9 @@ class _DeprecatedOption(argparse.Action):
 
     def __call__(self, parser, namespace, values, option_string=None):
         setattr(namespace, self.dest, self.const if self.nargs == 0 else values)
-        deprecated(f"{parser.prog}: {option_string} is deprecated and will be removed in the next release; use {self.new}")
+        deprecated(
+            f"{parser.prog}: {option_string} is deprecated and will be removed in the next release; use {self.new}"
+        )
 
 
 def deprecated(text: str) -> None:

@@ -111,7 +111,9 @@ def _channels_csv(path: Path, args):
     cols = read_time_csv(path)
     if not args.force_channel or not args.response:
         raise InputError(
-            "--force-channel/--response", None, f"the force and response columns of {path.name} (columns: {', '.join(cols)})"
+            "--force-channel/--response",
+            None,
+            f"the force and response columns of {path.name} (columns: {', '.join(cols)})",
         )
     names = [args.force_channel] + [r.strip() for r in args.response.split(",")]
     for n in names:
@@ -132,7 +134,9 @@ def _channels_csv(path: Path, args):
         try:
             fs_t, how = sampling_rate(t * factor, resolution, f"{path.name}: time column {args.time_column!r}")
         except InputError as exc:  # the way out is the command's: a rate given instead of the column
-            raise InputError(exc.field, exc.value, f"{exc.expected} (or give --fs RATE with --time-column none)") from None
+            raise InputError(
+                exc.field, exc.value, f"{exc.expected} (or give --fs RATE with --time-column none)"
+            ) from None
         how["fs_from"] = f"time column {args.time_column!r}"
         if fs_given is not None and abs(fs_given - fs_t) > 1e-6 * fs_t:
             raise InputError(
