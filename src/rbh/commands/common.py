@@ -17,8 +17,8 @@ __all__ = [
     "add_deprecated_option",
     "add_frequency_arguments",
     "add_output_arguments",
-    "deprecated",
     "check_output_path",
+    "deprecated",
     "emit",
     "frequencies_from_args",
     "finish",
@@ -266,7 +266,7 @@ def add_deprecated_option(
 
 
 def parse_margin(text: str, option: str = "--margin", bare_percent: bool = False) -> float:
-    """A required separation margin |f - f_n| / f_n as a fraction: ``0.15`` or ``"15 %"``.
+    """A required separation margin |f_n - f| / f (f: the excitation) as a fraction: ``0.15`` or ``"15 %"``.
 
     ``bare_percent``: a bare number is a percentage, the former meaning of
     ``rbh speed --margin 15``, kept for one release with a deprecation line.
