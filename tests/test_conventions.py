@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import functools
 import inspect
 import warnings
 from pathlib import Path
@@ -16,6 +17,15 @@ from rbh import cli
 from rbh.errors import DataWarning, InputError, NumericalWarning, RbhWarning
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "rbh"
+
+
+@functools.lru_cache(maxsize=None)
+def _modules() -> tuple:
+    """(path relative to the package, parsed module) of every module of rbh, parsed once for the scans below."""
+    return tuple(
+        (path.relative_to(SRC).as_posix(), ast.parse(path.read_text(encoding="utf-8")))
+        for path in sorted(SRC.rglob("*.py"))
+    )
 
 
 def _subparsers():
@@ -73,13 +83,12 @@ def test_former_spellings_are_not_in_the_help_and_keep_their_checks(capsys):
 
 
 def test_equations_output_still_writes_the_file_with_exit_0(tmp_path, capsys):
-    new, old = tmp_path / "new.md", tmp_path / "old.md"
-    assert cli.main(["equations", "paper", "--markdown", "--out", str(new)]) == 0
-    assert capsys.readouterr().err == ""
+    # the former spelling stores what --out stores (checked above); here the whole run: file, exit code, one line
+    old = tmp_path / "old.md"
     assert cli.main(["equations", "paper", "--markdown", "--output", str(old)]) == 0
     captured = capsys.readouterr()
     assert captured.out == "" and captured.err.count("\n") == 1 and "use --out" in captured.err
-    assert old.read_text() == new.read_text() and "$$" in new.read_text()
+    assert "$$" in old.read_text() and "M" in old.read_text()
 
 
 def test_speed_margin_is_a_fraction_or_a_percentage_and_a_bare_percent_is_deprecated(capsys):
@@ -240,9 +249,8 @@ WARN_ELSEWHERE = ("nonlinear/",)
 
 def _warn_categories():
     found = []
-    for path in sorted(SRC.rglob("*.py")):
-        rel = path.relative_to(SRC).as_posix()
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+    for rel, tree in _modules():
+        for node in ast.walk(tree):
             if (
                 isinstance(node, ast.Call)
                 and isinstance(node.func, ast.Attribute)
@@ -296,11 +304,10 @@ PLOT_ELSEWHERE = {"study/plots.py", "study/uncertainty.py"}
 
 
 def _plot_defs():
-    for path in sorted(SRC.rglob("*.py")):
-        rel = path.relative_to(SRC).as_posix()
+    for rel, tree in _modules():
         if rel.startswith("commands/"):
             continue
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        for node in ast.walk(tree):
             if isinstance(node, ast.FunctionDef) and (node.name == "plot" or node.name.startswith("plot_")):
                 if node.name == "plot_axes" and rel == "results.py":
                     continue
