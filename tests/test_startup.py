@@ -188,7 +188,11 @@ def test_a_parser_built_for_one_command_reads_it_as_the_complete_one():
         ["fit", "paper", "a.uff", "--params", "k_pu"],
     ):
         one = cli.build_parser(cli.requested_command(argv))
-        assert vars(one.parse_args(argv)) == vars(full.parse_args(argv))
+        a, b = vars(one.parse_args(argv)), vars(full.parse_args(argv))
+        # a command's run may be wrapped per parser (commands.common.in_option_terms): compare what it wraps
+        fa, fb = (getattr(d["func"], "__wrapped__", d.pop("func")) for d in (a, b))
+        assert fa is fb
+        assert a == b
     # option_field sees the options of the command that was built
     one = cli.build_parser(["fit"])
     assert cli.option_field("start_from", cli._command_parser(one, "fit")) == "--start-from"
