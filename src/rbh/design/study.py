@@ -34,224 +34,39 @@ load (``pads_y = 1``), a bushing a sleeve of inner radius ``bushing_radius``
 
 from __future__ import annotations
 
-import copy
 import itertools
 import math
-import re
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..config import machine_from_dict, parse_override
 from ..errors import InputError
 from ..progress import Progress
-from ..results import Result, finish_plot, plot_axes
-from ..units import parse_quantity, quantity
+from ..results import Result
 from .batch import METRICS, Category, evaluate_designs
+
+# the pieces live in modules named after what they are; their names stay importable from here
+from .formatting import _fmt, _fmt_metric, _metric_unit
+from .layer_types import _COMMON_KEYS, _category_machine, _convert_type  # noqa: F401
+from .pareto import _pareto
+from .plot import plot_design_space
+from .refine import compass_search, refine_boundaries
+from .space import (  # noqa: F401
+    FIELD_DIMENSION,
+    LAYER_TYPES,
+    METRIC_DIMENSION,
+    METRIC_KEY,
+    Constraint,
+    Variable,
+    _si,
+    parse_constraint,
+    parse_vary,
+)
 
 __all__ = ["Constraint", "DesignResult", "Variable", "parse_constraint", "parse_vary", "run_design"]
 
-#: dimension of each metric (for the units of a constraint's limit)
-METRIC_DIMENSION = {
-    "margin": "dimensionless",
-    "api_margin": "dimensionless",
-    "foundation_force": "force",
-    "amplitude": "length",
-    "static_deflection": "length",
-    "strain": "dimensionless",
-    "temperature": "temperature",
-}
-#: JSON key of each metric (its unit in the name)
-METRIC_KEY = {
-    "margin": "margin",
-    "api_margin": "api_margin",
-    "foundation_force": "foundation_force_n",
-    "amplitude": "amplitude_m",
-    "static_deflection": "static_deflection_m",
-    "strain": "strain",
-    "temperature": "temperature_c",
-}
-
-LAYER_TYPES = ("shear-pad", "compression-pad", "bushing")
-_COMMON_KEYS = ("material", "E", "nu", "eta", "bulk_modulus", "temperature", "allowable_strain", "damping", "omega_n")
 MAX_DESIGNS = 2_000_000
 DEFAULT_SPEEDS = 300
-
-
-@dataclass(frozen=True)
-class Variable:
-    """A varied configuration key: continuous (low, high in SI) or categorical (values)."""
-
-    key: str
-    low: float | None = None
-    high: float | None = None
-    values: tuple = ()
-    unit: str = ""
-
-    @property
-    def continuous(self) -> bool:
-        return self.low is not None
-
-    @property
-    def field_name(self) -> str:
-        return self.key.split(".", 1)[1]
-
-
-@dataclass(frozen=True)
-class Constraint:
-    """``metric op limit`` with the limit in SI (temperature in K)."""
-
-    metric: str
-    op: str
-    limit: float
-    text: str
-
-    def violation(self, values: np.ndarray) -> np.ndarray:
-        """Normalised violation (> 0 infeasible) of the metric values."""
-        scale = abs(self.limit) if self.limit != 0 else 1.0
-        if self.metric == "temperature":
-            scale = 100.0  # K: violations of temperature limits compare on a 100 K scale
-        v = np.asarray(values, dtype=float)
-        with np.errstate(invalid="ignore"):
-            d = (v - self.limit) if self.op == "<=" else (self.limit - v)
-        return np.where(np.isnan(d), np.inf, d / scale)
-
-
-#: dimension of the continuous layer fields rbh knows (others: any consistent unit, taken in SI base units)
-FIELD_DIMENSION = {
-    "thickness": "length",
-    "length": "length",
-    "width": "length",
-    "inner_radius": "length",
-    "area": "area",
-}
-
-
-def _si(text: str, option: str, field_name: str | None = None) -> tuple[float, str]:
-    """A quantity in SI base units, dimension from its unit (bare numbers are SI)."""
-    text = text.strip()
-    dimension = FIELD_DIMENSION.get(field_name or "")
-    try:
-        return float(text), ""
-    except ValueError:
-        pass
-    if dimension is not None:
-        return parse_quantity(text, option, dimension), dimension
-    base = quantity(text, option).to_base_units()
-    return float(base.magnitude), str(base.units)
-
-
-def parse_vary(text: str) -> Variable:
-    """``support.thickness="1 mm:10 mm"`` (continuous) or ``support.material=A,B`` (categorical)."""
-    if "=" not in text:
-        raise InputError("vary", text, 'KEY=LOW:HIGH or KEY=A,B,... e.g. support.thickness="1 mm:10 mm"')
-    key, value = text.split("=", 1)
-    key = key.strip()
-    value = value.strip().strip('"').strip("'")
-    if not re.fullmatch(r"[A-Za-z_][\w]*(\.[\w-]+)+", key):
-        raise InputError("vary", text, "a dotted configuration key, e.g. support.thickness")
-    if ":" in value:
-        lo_t, hi_t = [p.strip() for p in value.split(":", 1)]
-        field_name = key.split(".", 1)[1]
-        unit_written = re.sub(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?", "", hi_t).strip()
-        if re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?", lo_t) and unit_written:
-            lo_t = f"{lo_t} {unit_written}"
-        hi, unit = _si(hi_t, "vary", field_name)
-        lo, unit_lo = _si(lo_t, "vary", field_name)
-        if unit and unit_lo and unit != unit_lo:
-            raise InputError("vary", text, "LOW and HIGH in the same dimension")
-        if not key.startswith("support."):
-            raise InputError(
-                "vary",
-                text,
-                "a continuous layer key support.<field> (e.g. support.thickness); "
-                "other keys take a list of values A,B,...",
-            )
-        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
-            raise InputError("vary", text, "a range 0 < LOW < HIGH")
-        return Variable(key, lo, hi, unit=unit or unit_lo)
-    values = tuple(v.strip() for v in value.split(",") if v.strip())
-    if not values:
-        raise InputError("vary", text, "KEY=A,B,... with at least one value")
-    if key == "support.type":
-        bad = [v for v in values if v not in LAYER_TYPES]
-        if bad:
-            raise InputError("vary", bad[0], "layer types among " + ", ".join(LAYER_TYPES))
-    return Variable(key, values=values)
-
-
-def parse_constraint(text: str) -> Constraint:
-    """``"margin>=0.2"``, ``"temperature<=80 degC"``, ``"static_deflection<=0.5 mm"``."""
-    m = re.fullmatch(r"\s*([a-z_]+)\s*(<=|>=)\s*(.+?)\s*", text)
-    expected = (
-        "METRIC<=LIMIT or METRIC>=LIMIT with METRIC one of "
-        + ", ".join(METRICS)
-        + ", e.g. 'margin>=0.2', 'temperature<=80 degC'"
-    )
-    if not m or m.group(1) not in METRICS:
-        raise InputError("constraint", text, expected)
-    metric, op, limit = m.groups()
-    value = parse_quantity(limit, "constraint", METRIC_DIMENSION[metric])
-    return Constraint(metric, op, value, text.strip())
-
-
-def _convert_type(raw_support: dict, target: str, bushing_radius: float) -> dict:
-    """The [support] table of ``target`` type with the same material, thickness and projected area."""
-    src_type = raw_support.get("type", "shear-pad")
-    out = {k: v for k, v in raw_support.items() if k in _COMMON_KEYS}
-    out["type"] = target
-    out["thickness"] = raw_support["thickness"]
-    if src_type == target:
-        return copy.deepcopy(raw_support)
-    if src_type == "shear-pad":
-        A = parse_quantity(raw_support["area"], "support.area", "area", positive=True)
-    elif src_type == "bushing":
-        a = parse_quantity(raw_support.get("inner_radius", bushing_radius), "support.inner_radius", "length")
-        A = 2 * a * parse_quantity(raw_support["length"], "support.length", "length")
-    elif src_type == "compression-pad":
-        w = parse_quantity(raw_support["width"], "support.width", "length")
-        A = w * parse_quantity(raw_support.get("length", raw_support["width"]), "support.length", "length")
-    else:
-        raise InputError("support.type", src_type, "a layer type (" + ", ".join(LAYER_TYPES) + ") to convert")
-    if target == "shear-pad":
-        out["area"] = A
-    elif target == "compression-pad":
-        out.update({"width": math.sqrt(A), "length": math.sqrt(A), "pads_y": 1, "pads_x": 0, "law": "thin-layer"})
-    else:
-        out.update({"inner_radius": bushing_radius, "length": A / (2 * bushing_radius), "law": "thin-layer"})
-    if target != "shear-pad" and out.get("damping") in ("paper", "equivalent-viscous"):
-        out["damping"] = "hysteretic"  # the bonded layers' laws are written for the complex modulus
-    return out
-
-
-def _category_machine(base_raw: dict, assignment: dict, bushing_radius: float, source, base_dir):
-    """The base machine of one combination of categorical values (validated like a config file)."""
-    raw = copy.deepcopy(dict(base_raw))
-    support = dict(raw.get("support", {}))
-    if "support.type" in assignment:
-        support = _convert_type(support, assignment["support.type"], bushing_radius)
-    if "support.material" in assignment:
-        for k in ("E", "nu", "eta", "bulk_modulus"):
-            support.pop(k, None)
-        support["material"] = assignment["support.material"]
-        support["damping"] = "hysteretic"  # a named material acts through its complex modulus
-    raw["support"] = support
-    other = [
-        (k, parse_override(f"{k}={v}")[1])
-        for k, v in assignment.items()
-        if k not in ("support.type", "support.material")
-    ]
-    return machine_from_dict(raw, overrides=other, source=source, base_dir=base_dir)
-
-
-def _pareto(F: np.ndarray) -> np.ndarray:
-    """Indices of the non-dominated rows of F (minimise every column)."""
-    order = np.lexsort(F.T[::-1])
-    keep = []
-    for i in order:
-        if not any(np.all(F[j] <= F[i]) and np.any(F[j] < F[i]) for j in keep):
-            keep.append(i)
-    return np.array(sorted(keep, key=lambda i: tuple(F[i])), dtype=int)
 
 
 @dataclass
@@ -511,93 +326,7 @@ class DesignResult(Result):
     def plot(self, path=None, ax=None):
         """The design space: critical speeds and the first objective over one continuous variable (two
         panels), else the designs over two variables or the feasible share per category (one panel)."""
-        cont = [v for v in self.variables if v.continuous]
-        given = ax
-        if len(cont) != 1:
-            fig, ax = plot_axes(given, (), lambda f: f.subplots(), figsize=(8, 6.5))
-            if len(cont) >= 2:
-                x, y = self.values[cont[0].key], self.values[cont[1].key]
-                ax.scatter(x[~self.feasible], y[~self.feasible], s=6, c="0.7", label="infeasible")
-                ax.scatter(x[self.feasible], y[self.feasible], s=6, c="g", label="feasible")
-                if self.best is not None:
-                    ax.plot(x[self.best], y[self.best], "r*", ms=14, label="chosen design")
-                ax.set_xlabel(cont[0].key)
-                ax.set_ylabel(cont[1].key)
-            else:
-                ax.bar(
-                    range(len(self.categories)),
-                    [self.feasible[self.cat_index == c].mean() for c in range(len(self.categories))],
-                )
-                ax.set_ylabel("feasible share")
-            ax.legend(fontsize=8)
-            return finish_plot(fig, path, given, ax)
-        key = cont[0].key
-        fig, axes = plot_axes(given, (2,), lambda f: f.subplots(2, 1, sharex=True), figsize=(8, 6.5))
-        ax1, ax2 = axes
-        scale = 1e3 if cont[0].field_name in ("thickness", "length", "width", "inner_radius") else 1.0
-        lo, hi = (60 * s for s in self.operating)
-        ax1.axhspan(lo, hi, color="b", alpha=0.2, label="operating band")
-        colors = itertools.cycle(["C0", "C1", "C2", "C3", "C4", "C5"])
-        obj = self.objectives[0]
-        for ci, label in enumerate(self.categories):
-            color = next(colors)
-            idx = np.flatnonzero(self.cat_index == ci)
-            idx = idx[np.argsort(self.values[key][idx])]
-            x = self.values[key][idx] * scale
-            name = ", ".join(f"{v}" for v in label.values()) or "design"
-            ncrit = max((len(self.criticals[i] or []) for i in idx), default=0)
-            for k in range(ncrit):
-                ys = np.array(
-                    [self.criticals[i][k] if self.criticals[i] and len(self.criticals[i]) > k else np.nan for i in idx]
-                )
-                ax1.plot(x, ys, color=color, lw=1.2, label=f"critical speeds, {name}" if k == 0 else None)
-            y = np.array([np.nan if (v := self._metric_out(obj, i)) is None else v for i in idx])
-            ax2.plot(x, y, color=color, label=name)
-            feas = self.feasible[idx]
-            for a in (ax1, ax2):
-                a.fill_between(
-                    x, 0, 1, where=feas, color=color, alpha=0.12, transform=a.get_xaxis_transform(), step="mid"
-                )
-        if self.best is not None:
-            xb = self.values[key][self.best] * scale
-            for a in (ax1, ax2):
-                a.axvline(xb, color="r", ls="--", lw=1, label="chosen design" if a is ax1 else None)
-        ax1.set_ylabel("critical speed [rpm]")
-        ax1.set_ylim(0, max(3 * hi, ax1.get_ylim()[1] if np.isfinite(ax1.get_ylim()[1]) else 3 * hi))
-        ax1.set_ylim(0, 3 * hi)
-        ax2.set_ylabel(f"{METRIC_KEY[obj]}")
-        if obj in ("foundation_force", "amplitude"):
-            ax2.set_yscale("log")
-        ax2.set_xlabel(f"{key} [{'mm' if scale == 1e3 else 'SI'}] (shaded: feasible)")
-        ax1.legend(fontsize=7, loc="upper right")
-        ax2.legend(fontsize=7)
-        ax1.set_title("insert design space")
-        return finish_plot(fig, path, given, axes)
-
-
-def _metric_unit(m: str) -> str:
-    """The unit of a metric as :meth:`DesignResult._metric_out` gives it."""
-    return "degC" if m == "temperature" else ("- (fraction)" if METRICS[m][0] == "-" else METRICS[m][0])
-
-
-def _fmt(key, v):
-    if isinstance(v, float):
-        if key.endswith(("thickness", "length", "width", "inner_radius")):
-            return f"{v * 1e3:.5g} mm"
-        return f"{v:.5g}"
-    return str(v)
-
-
-def _fmt_metric(key, v):
-    if v is None:
-        return "-"
-    if key.endswith("_m"):
-        return f"{v * 1e6:.4g} um" if v < 1e-3 else f"{v * 1e3:.4g} mm"
-    if key.endswith("_n"):
-        return f"{v:.4g} N"
-    if key.endswith("_c"):
-        return f"{v:.4g} degC"
-    return f"{v:.4g}"
+        return plot_design_space(self, path, ax)
 
 
 def run_design(
@@ -723,47 +452,9 @@ def run_design(
     # refinement: boundaries (bisection of straddling neighbour pairs) and the optimum (compass search)
     if cont and refine:
         for ci in range(len(cat_objs)):
-            pairs = []
-            cat, vals, mets, viol, feas = arrays()
-            idx = np.flatnonzero(cat == ci)
-            lookup = {tuple(round(vals[v.key][i], 15) for v in cont): i for i in idx}
-            for p, i in lookup.items():
-                for j, v in enumerate(cont):
-                    q = list(p)
-                    q[j] = round(p[j] + step[v.key], 15)
-                    k = lookup.get(tuple(q))
-                    if k is not None and feas[i] != feas[k]:
-                        pairs.append((np.array(p), np.array(q, dtype=float), bool(feas[i])))
-            for _ in range(refine):
-                if not pairs:
-                    break
-                mids = [tuple((a + b) / 2) for a, b, _ in pairs]
-                evaluate(ci, mids)
-                cat, vals, mets, viol, feas = arrays()
-                lookup_f = {tuple(round(vals[v.key][i], 15) for v in cont): feas[i] for i in np.flatnonzero(cat == ci)}
-                new = []
-                for (a, b, fa), m in zip(pairs, mids):
-                    fm = lookup_f[tuple(round(x, 15) for x in m)]
-                    new.append((a, np.array(m), fa) if fm != fa else (np.array(m), b, fa))
-                pairs = new
-        # compass search around the best feasible design of each category
+            refine_boundaries(ci, cont, step, refine, arrays, evaluate)
         for ci in range(len(cat_objs)):
-            h = dict(step)
-            for _ in range(refine):
-                cat, vals, mets, viol, feas = arrays()
-                idx = np.flatnonzero((cat == ci) & feas)
-                if not idx.size:
-                    break
-                b = idx[np.argmin(score(mets)[idx])]
-                centre = [vals[v.key][b] for v in cont]
-                trial = []
-                for j, v in enumerate(cont):
-                    h[v.key] /= 2
-                    for sgn in (-1, 1):
-                        p = list(centre)
-                        p[j] = min(max(p[j] + sgn * h[v.key], v.low), v.high)
-                        trial.append(tuple(p))
-                evaluate(ci, trial)
+            compass_search(ci, cont, step, refine, arrays, evaluate, score)
     bar.done(f"{len(records['cat'])} designs")
     cat, vals, mets, viol, feas = arrays()
     best = None
