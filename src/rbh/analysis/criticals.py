@@ -18,6 +18,7 @@ __all__ = ["batch_criticals", "critical_speeds", "required_margin", "separation_
 _HALF_POWER = 1 / math.sqrt(2)
 _GOLDEN_ITERATIONS = 48  # the bracket (two grid steps) shrinks by 0.618^48 ~ 1e-10
 _BISECT_ITERATIONS = 40  # one grid step / 2^40 ~ 1e-12 of it
+_SLOPE_ITERATIONS = 60  # two grid steps / 2^60: the sign of the slope locates a peak to round-off
 
 
 def required_margin(af, below: bool):
@@ -36,7 +37,7 @@ def separation_margin(nc, n_min: float, n_max: float):
     return np.where(nc < n_min, below, np.where(nc > n_max, above, -np.minimum(nc - n_min, n_max - nc) / nc))
 
 
-def batch_criticals(speeds: np.ndarray, amp: np.ndarray, evaluate) -> list[list[dict]]:
+def batch_criticals(speeds: np.ndarray, amp: np.ndarray, evaluate, slope=None) -> list[list[dict]]:
     """Refined peaks and half-power amplification factors of amplitude curves, vectorised over curves.
 
     Parameters
@@ -47,6 +48,11 @@ def batch_criticals(speeds: np.ndarray, amp: np.ndarray, evaluate) -> list[list[
         Amplitude of each curve (design) on the grid.
     evaluate : callable
         ``evaluate(curve_index (P,), speed_hz (P,)) -> amplitude (P,)``: the model between grid points.
+    slope : callable, optional
+        ``slope(curve_index (P,), speed_hz (P,)) -> d amplitude / d speed (P,)``, analytic.  Given, a
+        peak is refined by bisection on the sign of the slope (to round-off); else by golden-section
+        search on the amplitude, which compares nearly equal values near the top and so locates the
+        peak only to about sqrt(machine epsilon) of its width.
 
     Returns
     -------
@@ -62,24 +68,32 @@ def batch_criticals(speeds: np.ndarray, amp: np.ndarray, evaluate) -> list[list[
     out: list[list[dict]] = [[] for _ in range(N)]
     if ci.size == 0:
         return out
-    # golden-section search for the maximum inside [k-1, k+1], all peaks at once
     a, b = speeds[kk - 1].copy(), speeds[kk + 1].copy()
-    g = (math.sqrt(5) - 1) / 2
-    c, d = b - g * (b - a), a + g * (b - a)
-    fc, fd = evaluate(ci, c), evaluate(ci, d)
-    for _ in range(_GOLDEN_ITERATIONS):
-        left = fc > fd
-        b = np.where(left, d, b)
-        a = np.where(left, a, c)
-        c_new = b - g * (b - a)
-        d_new = a + g * (b - a)
-        c_eval = np.where(left, c_new, d)  # reuse the kept interior point
-        d_eval = np.where(left, c, d_new)
-        f_keep = np.where(left, fc, fd)
-        f_new = evaluate(ci, np.where(left, c_new, d_new))
-        fc = np.where(left, f_new, f_keep)
-        fd = np.where(left, f_keep, f_new)
-        c, d = c_eval, d_eval
+    if slope is not None:
+        # bisection on the sign of d amplitude / d speed inside [k-1, k+1], all peaks at once
+        for _ in range(_SLOPE_ITERATIONS):
+            mid = (a + b) / 2
+            rising = slope(ci, mid) > 0
+            a = np.where(rising, mid, a)
+            b = np.where(rising, b, mid)
+    else:
+        # golden-section search for the maximum inside [k-1, k+1], all peaks at once
+        g = (math.sqrt(5) - 1) / 2
+        c, d = b - g * (b - a), a + g * (b - a)
+        fc, fd = evaluate(ci, c), evaluate(ci, d)
+        for _ in range(_GOLDEN_ITERATIONS):
+            left = fc > fd
+            b = np.where(left, d, b)
+            a = np.where(left, a, c)
+            c_new = b - g * (b - a)
+            d_new = a + g * (b - a)
+            c_eval = np.where(left, c_new, d)  # reuse the kept interior point
+            d_eval = np.where(left, c, d_new)
+            f_keep = np.where(left, fc, fd)
+            f_new = evaluate(ci, np.where(left, c_new, d_new))
+            fc = np.where(left, f_new, f_keep)
+            fd = np.where(left, f_keep, f_new)
+            c, d = c_eval, d_eval
     n_c = (a + b) / 2
     peak = evaluate(ci, n_c)
     grid_peak = amp[ci, kk]

@@ -35,8 +35,30 @@ Metrics per design (the names the constraints and objectives use):
     interpolated linearly (its tolerance), the root refined by linear
     interpolation inside the first bracket.
 
-Between grid speeds (refinement of peaks and half-power points) the layer's
-Z_d is interpolated linearly in omega; exact for frequency-independent layers.
+Two evaluation paths, chosen per category (``method="auto"``):
+
+* constant coefficients (a frequency-independent layer, hysteretic or
+  viscous, on a frequency-independent rest): the designs' M, C, K are
+  stacked as (N, n, n) and go through :mod:`rbh.analysis.batch` -- one
+  batched eigen-decomposition and modal expansion (self-checked against a
+  direct solve), evaluated on the speed grid and in the band, the critical
+  speeds refined by bisection on the analytic slope of the orbit amplitude
+  (exact between grid points); the static deflection is
+  :func:`rbh.analysis.batch.static_deflection` of the stacked K(0).
+* frequency-dependent layers (material laws, DMA tables; ``method="direct"``
+  for any category): no constant state matrix exists, so the response is a
+  batched direct solve of D = D_rest + Z over designs and speeds (written
+  here: :mod:`rbh.analysis.batch` solves constant systems only), and between
+  grid speeds (refinement of peaks and half-power points) the layer's Z_d is
+  interpolated linearly in omega -- exact for frequency-independent layers,
+  an approximation (the speed step) otherwise.  Designs whose modal expansion
+  fails its self-check take this path too.
+
+Per design in Python on both paths: building the layer (``dataclasses.replace``),
+its ``stiffness_from_moduli`` call and its strain law (``static_report``: each
+layer type has its own strain definitions); and the self-heating fixed point
+(``temperature``) is a direct solve at every tabulated temperature, since the
+modulus changes with temperature and no one expansion serves them.
 """
 
 from __future__ import annotations
@@ -47,6 +69,7 @@ import warnings
 
 import numpy as np
 
+from ..analysis import batch
 from ..analysis.thermal import DEFAULT_LIMIT_K, ThermalSettings, layer_volume
 from ..analysis.unbalance import (
     batch_criticals,
@@ -60,7 +83,7 @@ from ..errors import InputError, RbhWarning
 from ..materials import Moduli, NoShift
 from ..system import System
 
-__all__ = ["Category", "METRICS", "evaluate_designs"]
+__all__ = ["Category", "METHODS", "METRICS", "evaluate_designs"]
 
 #: metric -> (unit, sense of "better" when used as an objective: +1 larger is better, -1 smaller)
 METRICS = {
@@ -72,6 +95,9 @@ METRICS = {
     "strain": ("-", -1),
     "temperature": ("K", -1),
 }
+
+#: evaluation paths of :func:`evaluate_designs` (see the module notes)
+METHODS = ("auto", "direct")
 
 _CHUNK_POINTS = 80_000  # (designs x speeds) per batched solve: (chunk, speeds, n, n) complex stays ~tens of MB
 
@@ -127,6 +153,13 @@ class Category:
         self.load = np.zeros(2)
         for dof, v in system.static_load.items():
             self.load[0 if dof.startswith("x_") else 1] += v
+        support_link = next(lk for lk in system.links if lk.name == "support")
+        #: constant coefficients: the designs go through rbh.analysis.batch's modal expansion
+        self.modal = self.rest.is_constant and support_link.is_constant
+        # static: K(0) of the rest (storage part) and the load vector, for the batched static solve
+        self.K0_rest = np.array(self.rest.K(0.0)[0].real)
+        self.f_static = self.rest.static_force()
+        self.ju = self.rest.index(f"x_{node}", "unbalance.node")  # the unbalance node (also the response node)
         self.D_rest = self._rest_dynamic(self.omega)
         self.D_band = self._rest_dynamic(self.omega_band)
         self.F = unbalance_force(self.rest, node, U, phase, self.omega)
@@ -178,18 +211,24 @@ class Category:
         return dataclasses.replace(support, **values, **extra)
 
     def layer_arrays(self, supports):
-        """Per design: Z over speeds (N, ns, 2), over the band (N, nb, 2), over T (N, nT, nb, 2); static k (N, 2)."""
+        """Per design: Z over speeds (N, ns, 2), over the band (N, nb, 2), over T (N, nT, nb, 2); static k (N, 2);
+        the layer's constant stiffness k* (N, 2) and viscous damping c (N, 2) (zero for the hysteretic law)."""
         N = len(supports)
         Zs = np.empty((N, self.n_speed, 2), dtype=complex)
         Zb = np.empty((N, self.n_band, 2), dtype=complex)
         nT = 0 if self.T_table is None else self.T_table.size
         ZT = np.empty((N, nT, self.n_band, 2), dtype=complex) if nT else None
         k0 = np.empty((N, 2))
+        kc = np.empty((N, 2), dtype=complex)
+        cv = np.zeros((N, 2))
         for d, s in enumerate(supports):
             k = s.stiffness_from_moduli(self.moduli)
             k0[d] = k[0].real
+            kc[d] = k[0]  # at 0 Hz: the constant k* of a frequency-independent layer
             if self.viscous:
                 c = s.viscous_damping(self.machine.masses)
+                cv[d] = c
+                kc[d] = k0[d]
                 Zs[d] = k0[d] + 1j * self.omega[:, None] * c
                 Zb[d] = k0[d] + 1j * self.omega_band[:, None] * c
                 if nT:
@@ -202,7 +241,29 @@ class Category:
                 i0 += self.n_band
                 if nT:
                     ZT[d] = k[i0:].reshape(nT, self.n_band, 2)
-        return Zs, Zb, ZT, k0
+        return Zs, Zb, ZT, k0, kc, cv
+
+    def static_housing(self, k0):
+        """Static deflection (N, 2) of the housing, i.e. of the layer, from K(0) q = f of every design (batched)."""
+        K0 = np.repeat(self.K0_rest[None], k0.shape[0], axis=0)
+        jo = self.jo
+        K0[:, jo, jo] += k0[:, 0]
+        K0[:, jo + 1, jo + 1] += k0[:, 1]
+        q = batch.static_deflection(K0, self.f_static)
+        return q[:, jo : jo + 2]
+
+    def matrices(self, kc, cv):
+        """Stacked (M, C, K), each (N, n, n), of designs with constant layers k* (N, 2), c (N, 2)."""
+        M, C, K = self._mck
+        N = kc.shape[0]
+        hysteretic = not self.viscous
+        K = np.repeat(np.asarray(K)[None], N, axis=0).astype(complex if hysteretic or np.iscomplexobj(K) else float)
+        C = np.repeat(np.asarray(C)[None], N, axis=0)
+        jo = self.jo
+        for j in (0, 1):
+            K[:, jo + j, jo + j] += kc[:, j] if np.iscomplexobj(K) else kc[:, j].real
+            C[:, jo + j, jo + j] += cv[:, j]
+        return np.broadcast_to(M, K.shape), C, K
 
     def _solve(self, D_rest, Z, F):
         """Q for D = D_rest (.., n, n) + diag(Z) on the housing DOFs; Z (.., 2), F (.., n)."""
@@ -233,60 +294,172 @@ def _slab_temperature(t, k, qdot, T1, T2, h1, h2, which="mean"):
     return T0 + a * z - qdot * z**2 / (2 * k)
 
 
-def evaluate_designs(cat: Category, values_list: list[dict], operating, need_temperature: bool):
-    """Metrics (dict of arrays over designs) of the layers ``cat.variant(v)`` for v in ``values_list``."""
+class _Modal:
+    """The unbalance response of constant-coefficient designs from the poles and residues of
+    :func:`rbh.analysis.batch.expansion`.
+
+    The forward force U w^2 e^{i phi} (1, -i) on (x_u, y_u) combines the two input columns of the residues
+    once, R_u = R_x - i R_y, so that Q(w) = U w^2 e^{i phi} sum_r R_u,r / (i w - lambda_r): one pole sum
+    per output instead of two.
+    """
+
+    def __init__(self, cat: Category, kc, cv):
+        M, C, K = cat.matrices(kc, cv)
+        ju, jo = cat.ju, cat.jo
+        outputs = [ju, ju + 1, jo, jo + 1]
+        self.cat = cat
+        if any(ju in b and ju + 1 in b for b in batch.blocks(M, C, K)):
+            exp = batch.expansion(M, C, K, [ju, ju + 1], outputs)
+            self.lam, self.ok = exp.lam, exp.ok
+            self.R = exp.R[..., 0] - 1j * exp.R[..., 1]  # (N, 2n, 4 outputs x_u y_u x_o y_o)
+        else:
+            # x and y uncoupled (an isotropic or orthotropic machine): one expansion per direction, each of
+            # its own block (half the size: an eigen-decomposition costs ~ n^3), their poles side by side
+            ex = batch.expansion(M, C, K, [ju], outputs)
+            ey = batch.expansion(M, C, K, [ju + 1], outputs)
+            self.lam = np.concatenate([ex.lam, ey.lam], axis=1)
+            self.R = np.concatenate([ex.R[..., 0], -1j * ey.R[..., 0]], axis=1)
+            self.ok = ex.ok & ey.ok
+
+    def response(self, omega):
+        """Q (N, nw, 4) at ``omega`` (nw,) rad/s."""
+        g = 1.0 / (1j * omega[None, :, None] - self.lam[:, None, :])  # (N, nw, 2n)
+        c = self.cat.U * omega**2 * np.exp(1j * self.cat.phase)
+        return c[None, :, None] * (g @ self.R)
+
+    def amplitude(self, idx, s_hz, slope: bool = False):
+        """Orbit semi-major axis at the unbalance node of designs ``idx`` at speeds ``s_hz`` (P,), or its
+        derivative in omega (``slope``): dQ/dw = c' H + c H' with H' = sum -i R / (i w - lambda)^2."""
+        w = 2 * np.pi * np.asarray(s_hz, dtype=float)
+        R = self.R[idx][:, :, :2]  # (P, 2n, 2)
+        g = 1.0 / (1j * w[:, None] - self.lam[idx])  # (P, 2n)
+        H = (g[:, None, :] @ R)[:, 0]  # (P, 2)
+        rot = self.cat.U * np.exp(1j * self.cat.phase)
+        q = (rot * w**2)[:, None] * H  # X, Y
+        fwd, bwd = q[:, 0] + 1j * q[:, 1], q[:, 0] - 1j * q[:, 1]
+        af, ab = np.abs(fwd), np.abs(bwd)
+        if not slope:
+            return (af + ab) / 2
+        dH = ((-1j * g * g)[:, None, :] @ R)[:, 0]
+        dq = (2 * rot * w)[:, None] * H + (rot * w**2)[:, None] * dH
+        dfwd, dbwd = dq[:, 0] + 1j * dq[:, 1], dq[:, 0] - 1j * dq[:, 1]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            # a circular orbit has no backward part (ab = 0): its term vanishes
+            t_f = np.where(af > 0, (np.conj(fwd) * dfwd).real / af, 0.0)
+            t_b = np.where(ab > 0, (np.conj(bwd) * dbwd).real / ab, 0.0)
+        return (t_f + t_b) / 2
+
+
+def _response_modal(cat: Category, kc, cv):
+    """Grid amplitude, criticals, band response of constant-coefficient designs (rbh.analysis.batch); the
+    designs whose expansion failed its self-check are flagged (``ok`` False) for the direct path."""
+    modal = _Modal(cat, kc, cv)
+    Q = modal.response(cat.omega)
+    amp = orbit_axes(Q[..., 0], Q[..., 1])[0]
+    ok = modal.ok
+    crit = batch_criticals(
+        cat.speeds,
+        np.where(ok[:, None], amp, 0.0),  # failed designs: no peak here, the direct path finds them
+        modal.amplitude,
+        slope=lambda idx, s: modal.amplitude(idx, s, True),
+    )
+    Qb = modal.response(cat.omega_band)
+    return amp, crit, Qb[..., 0:2], Qb[..., 2:4], ok
+
+
+def _response_direct(cat: Category, Zs, Zb, idx=None):
+    """Grid amplitude, criticals, band response by the batched direct solve of D_rest + Z (any layer)."""
+    if idx is not None:
+        Zs, Zb = Zs[idx], Zb[idx]
+    Q = cat._solve(cat.D_rest[None], Zs, cat.F[None])
+    amp = orbit_axes(Q[..., cat.ji], Q[..., cat.ji + 1])[0]
+
+    def evaluate(j, s):
+        w = 2 * np.pi * np.asarray(s, dtype=float)
+        Dr = cat._rest_dynamic(w)
+        Z = _interp_Z(cat.speeds, Zs, j, np.asarray(s, dtype=float))
+        F = unbalance_force(cat.rest, cat.node, cat.U, cat.phase, w)
+        q = cat._solve(Dr, Z, F)
+        return orbit_axes(q[:, cat.ji], q[:, cat.ji + 1])[0]
+
+    crit = batch_criticals(cat.speeds, amp, evaluate)
+    Qb = cat._solve(cat.D_band[None], Zb, cat.F_band[None])
+    return amp, crit, Qb[..., cat.ji : cat.ji + 2], Qb[..., cat.jo : cat.jo + 2]
+
+
+def evaluate_designs(cat: Category, values_list: list[dict], operating, need_temperature: bool, method: str = "auto"):
+    """Metrics (dict of arrays over designs) of the layers ``cat.variant(v)`` for v in ``values_list``.
+
+    ``method``: ``"auto"`` (the modal expansion of :mod:`rbh.analysis.batch` for constant-coefficient
+    categories, the direct solve otherwise) or ``"direct"`` (the direct solve for every category; the
+    reference of the benchmark).  Also ``"path"``: per design, ``"modal"`` or ``"direct"``.
+    """
+    if method not in METHODS:
+        raise InputError("method", method, "one of " + ", ".join(METHODS))
     N = len(values_list)
     out = {k: np.full(N, np.nan) for k in METRICS}
     out["critical_rpm"] = [None] * N
+    path = np.full(N, "direct", dtype=object)
     lo, hi = operating
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RbhWarning)  # validity warnings of thousands of trial layers
         supports = [cat.variant(v) for v in values_list]
     strains = np.empty(N)
+    modal = cat.modal and method == "auto"
     chunk = max(1, _CHUNK_POINTS // (cat.n_speed * max(1, cat.n // 4) ** 2))
+    if modal:
+        # its largest temporary is (designs, speeds, 2n) complex, a quarter of the direct solve's (.., n, n)
+        # with LAPACK's copies: four times the designs per chunk, in the same memory
+        chunk *= 4
     for start in range(0, N, chunk):
         sl = slice(start, min(N, start + chunk))
         sup = supports[sl]
-        Zs, Zb, ZT, k0 = cat.layer_arrays(sup)
+        Zs, Zb, ZT, k0, kc, cv = cat.layer_arrays(sup)
+        qs = cat.static_housing(k0)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RbhWarning)  # strain above the allowable: a constraint, not a warning
-            strains[sl] = [s.static_report(cat.load / k, cat.load)["strain"] for s, k in zip(sup, k0)]
-        Q = cat._solve(cat.D_rest[None], Zs, cat.F[None])
-        amp = orbit_axes(Q[..., cat.ji], Q[..., cat.ji + 1])[0]
-
-        def evaluate(idx, s):
-            w = 2 * np.pi * np.asarray(s, dtype=float)
-            Dr = cat._rest_dynamic(w)
-            Z = _interp_Z(cat.speeds, Zs, idx, np.asarray(s, dtype=float))
-            F = unbalance_force(cat.rest, cat.node, cat.U, cat.phase, w)
-            q = cat._solve(Dr, Z, F)
-            return orbit_axes(q[:, cat.ji], q[:, cat.ji + 1])[0]
-
-        crit = batch_criticals(cat.speeds, amp, evaluate)
-        Qb = cat._solve(cat.D_band[None], Zb, cat.F_band[None])
-        qo = Qb[..., cat.jo : cat.jo + 2]
+            strains[sl] = [s.static_report(q, k * q)["strain"] for s, q, k in zip(sup, qs, k0)]
+        out["static_deflection"][sl] = np.hypot(qs[:, 0], qs[:, 1])
+        if modal:
+            amp, crit, qu, qo, ok = _response_modal(cat, kc, cv)
+            bad = np.flatnonzero(~ok)
+            if bad.size:
+                _, crit_d, qu_d, qo_d = _response_direct(cat, Zs, Zb, bad)
+                qu[bad], qo[bad] = qu_d, qo_d
+                for j, d in enumerate(bad):
+                    crit[d] = crit_d[j]
+            path[sl] = np.where(ok, "modal", "direct")
+        else:
+            amp, crit, qu, qo = _response_direct(cat, Zs, Zb)
         fo = Zb * qo
         out["foundation_force"][sl] = orbit_axes(fo[..., 0], fo[..., 1])[0].max(axis=1)
-        out["amplitude"][sl] = orbit_axes(Qb[..., cat.ji], Qb[..., cat.ji + 1])[0].max(axis=1)
-        defl = cat.load[None, :] / k0
-        out["static_deflection"][sl] = np.hypot(defl[:, 0], defl[:, 1])
-        for d, cs in enumerate(crit):
-            g = start + d
-            if not cs:
-                out["margin"][g] = math.inf
-                out["api_margin"][g] = math.inf
-                out["critical_rpm"][g] = []
-                continue
-            nc = np.array([c["speed_hz"] for c in cs])
-            sm = separation_margin(nc, lo, hi)
-            req = np.array([required_margin(c["amplification_factor"], c["speed_hz"] < lo) for c in cs])
-            out["margin"][g] = sm.min()
-            out["api_margin"][g] = (sm - req).min()
-            out["critical_rpm"][g] = [60 * c["speed_hz"] for c in cs]
+        out["amplitude"][sl] = orbit_axes(qu[..., 0], qu[..., 1])[0].max(axis=1)
+        _margins(crit, start, lo, hi, out)
         if need_temperature and cat.T_table is not None:
             out["temperature"][sl] = _temperatures(cat, sup, Zb, ZT, qo)
     out["strain"] = strains
+    out["path"] = path
     return out
+
+
+def _margins(crit, start: int, lo: float, hi: float, out: dict) -> None:
+    """Smallest separation margin and smallest margin over the API requirement of every design, all at once."""
+    n_per = np.array([len(cs) for cs in crit])
+    for d in np.flatnonzero(n_per == 0):
+        out["margin"][start + d] = math.inf  # no critical in the sweep
+        out["api_margin"][start + d] = math.inf
+    for d, cs in enumerate(crit):
+        out["critical_rpm"][start + d] = [60 * c["speed_hz"] for c in cs]
+    has = np.flatnonzero(n_per)
+    if not has.size:
+        return
+    flat = [c for cs in crit for c in cs]
+    nc = np.array([c["speed_hz"] for c in flat])
+    sm = separation_margin(nc, lo, hi)
+    req = np.array([required_margin(c["amplification_factor"], c["speed_hz"] < lo) for c in flat])
+    first = np.r_[0, np.cumsum(n_per)[:-1]][has]  # each design's first critical in the flat list
+    out["margin"][start + has] = np.minimum.reduceat(sm, first)
+    out["api_margin"][start + has] = np.minimum.reduceat(sm - req, first)
 
 
 def _temperatures(cat: Category, supports, Zb, ZT, qo_band):

@@ -43,7 +43,7 @@ import numpy as np
 from ..errors import InputError
 from ..progress import Progress
 from ..results import Result
-from .batch import METRICS, Category, evaluate_designs
+from .batch import METHODS, METRICS, Category, evaluate_designs
 
 # the pieces live in modules named after what they are; their names stay importable from here
 from .formatting import _fmt, _fmt_metric, _metric_unit
@@ -341,6 +341,7 @@ def run_design(
     bushing_radius: float = 0.07,
     temperatures: int = 61,
     progress: bool | None = None,
+    method: str = "auto",
 ) -> DesignResult:
     """Evaluate, refine and rank the designs (see the module notes).
 
@@ -358,6 +359,10 @@ def run_design(
         Speed grid of the critical-speed search (default 0.02 .. 2.5 x the top of the band, 400 points).
     grid, refine : int
         Initial points per continuous variable; refinement rounds.
+    method : {"auto", "direct"}
+        How designs are evaluated (:func:`rbh.design.batch.evaluate_designs`): ``"auto"`` through the
+        batched modal expansion of :mod:`rbh.analysis.batch` where the layer's coefficients are constant,
+        else by the batched direct solve; ``"direct"`` the direct solve for every design (the reference).
     """
     if not variables:
         raise InputError("vary", None, "at least one --vary KEY=RANGE or KEY=A,B")
@@ -371,6 +376,8 @@ def run_design(
         raise InputError("grid", grid, "2 to 100000 points per continuous variable")
     if not 0 <= refine <= 40:
         raise InputError("refine", refine, "0 to 40 refinement rounds")
+    if method not in METHODS:
+        raise InputError("method", method, "one of " + ", ".join(METHODS))
     spec = machine.extras.get("unbalance")
     if spec is None:
         raise InputError(
@@ -406,7 +413,13 @@ def run_design(
     axes = [np.linspace(v.low, v.high, grid) for v in cont]
     step = {v.key: (v.high - v.low) / (grid - 1) for v in cont}
 
-    records = {"cat": [], "values": {v.key: [] for v in cont}, "metrics": {m: [] for m in METRICS}, "crit": []}
+    records = {
+        "cat": [],
+        "values": {v.key: [] for v in cont},
+        "metrics": {m: [] for m in METRICS},
+        "crit": [],
+        "path": [],
+    }
     seen: set = set()
     bar = Progress(None, "design", progress)
 
@@ -420,8 +433,9 @@ def run_design(
         if not pts:
             return
         res = evaluate_designs(
-            cat_objs[ci], [{v.field_name: x for v, x in zip(cont, p)} for p in pts], operating, need_T
+            cat_objs[ci], [{v.field_name: x for v, x in zip(cont, p)} for p in pts], operating, need_T, method
         )
+        records["path"].extend(res["path"].tolist())
         records["cat"].extend([ci] * len(pts))
         for j, v in enumerate(cont):
             records["values"][v.key].extend(p[j] for p in pts)
@@ -487,5 +501,8 @@ def run_design(
             "unbalance_kg_m": U,
             "speeds_rpm": [60 * float(speeds_hz[0]), 60 * float(speeds_hz[-1])],
             "base": dict(machine.system().info),
+            # how the designs were evaluated (rbh.design.batch): batched modal expansion or batched direct solve
+            "designs_by_modal_expansion": records["path"].count("modal"),
+            "designs_by_direct_solve": records["path"].count("direct"),
         },
     )
