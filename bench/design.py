@@ -1,14 +1,22 @@
 """Speed of the running-machine analyses: unbalance points per second, designs per second.
 
-Run from the repository root: ``PYTHONPATH=src python bench/design.py [--quick]``.
+Run from the repository root: ``PYTHONPATH=src python bench/design.py [--quick] [--before REV]``.
 Every rate is measured in this process against a baseline run in the same
 process (a Python loop over speeds solving D(Omega) q = F one speed at a time).
+
+``--batched`` (alone, or with the rest) compares the design evaluation before and
+after it moved onto :mod:`rbh.analysis.batch`: "before" is
+``src/rbh/design/batch.py`` as it was at git revision ``REV`` (default: the commit
+before that change), loaded from git into this process next to the current
+one; both evaluate the same designs of the same categories.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -53,10 +61,101 @@ def batched(system, spec, U, speeds):
     return orbit_axes(Q[:, ix], Q[:, iy])[0]
 
 
+#: the last commit whose design/batch.py evaluated every design by the batched direct solve alone
+BEFORE = "95e01da"
+
+
+def _before_module(rev: str):
+    """``rbh.design.batch`` as it was at ``rev`` (from git), imported as a sibling module; None without git."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        text = subprocess.run(
+            ["git", "show", f"{rev}:src/rbh/design/batch.py"], cwd=root, capture_output=True, text=True, check=True
+        ).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    spec = importlib.util.spec_from_loader("rbh.design._batch_before", loader=None)
+    mod = importlib.util.module_from_spec(spec)
+    mod.__package__ = "rbh.design"
+    exec(compile(text, f"{rev}:src/rbh/design/batch.py", "exec"), mod.__dict__)
+    return mod
+
+
+def constant_layer(machine):
+    """The machine with the paper's own layer law: constant E = 60 MPa, eta = 0.12, hysteretic."""
+    raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in machine.raw.items()}
+    support = {k: v for k, v in raw["support"].items() if k not in ("material", "temperature")}
+    support.update({"E": "60 MPa", "nu": 0.49, "eta": 0.12, "damping": "hysteretic"})
+    raw["support"] = support
+    return rbh.machine_from_dict(raw)
+
+
+def _cpu(fn, repeat):
+    """(best CPU s, best wall s, result) over ``repeat`` runs: CPU time is this process's own."""
+    best_c = best_w = float("inf")
+    out = None
+    for _ in range(max(1, repeat)):
+        c0, w0 = time.process_time(), time.perf_counter()
+        out = fn()
+        best_c = min(best_c, time.process_time() - c0)
+        best_w = min(best_w, time.perf_counter() - w0)
+    return best_c, best_w, out
+
+
+def batched_designs(args):
+    """Designs per CPU second before/after the design study moved onto rbh.analysis.batch, one process."""
+    from rbh.design import batch as after
+
+    before = _before_module(args.before)
+    if before is None:
+        print(f"(git revision {args.before} not available: no 'before' rows)")
+    op = (2900 / 60, 3000 / 60)
+    speeds = np.linspace(0.02 * op[1], 2.5 * op[1], 300)  # run_design's default search grid
+    band = np.linspace(*op, 5)
+    n = 500 if args.quick else 2000
+    ts = [{"thickness": float(t)} for t in np.linspace(1e-3, 1e-2, n)]
+    repeat = 1 if args.quick else 3
+    base = rbh.load_machine("paper_running")
+    print(f"\n{n} designs (support.thickness 1-10 mm, 300 search speeds, 5 band speeds), best of {repeat}; CPU s")
+    print(f"{'config':<34} {'evaluation':<40} {'CPU s':>7} {'wall s':>7} {'designs/CPU s':>13} {'vs before':>9}")
+    for name, m in (
+        ("paper_running (PU law, K(omega))", base),
+        ("paper_running, constant E, eta", constant_layer(base)),
+    ):
+        U = m.extras["unbalance"].moment_kg_m(m.masses, op[1])
+        rows = []
+        if before is not None:
+            cat_b = before.Category(m, speeds, band, U)
+            rows.append(("before: dense batched direct solve", lambda: before.evaluate_designs(cat_b, ts, op, False)))
+        cat = after.Category(m, speeds, band, U)
+        rows.append(("after, method='direct'", lambda: after.evaluate_designs(cat, ts, op, False, "direct")))
+        label = "after: rbh.analysis.batch expansion" if cat.modal else "after: 2x2-block direct solve (auto)"
+        rows.append((label, lambda: after.evaluate_designs(cat, ts, op, False, "auto")))
+        ref = None
+        for label, fn in rows:
+            c, w, out = _cpu(fn, repeat)
+            ref = c if ref is None else ref
+            print(f"{name:<34} {label:<40} {c:>7.2f} {w:>7.2f} {n / c:>13.4g} {ref / c:>8.2f}x")
+    # the CLI's defaults (41-point grid, 12 refinement rounds) with the docs' constraints, whole run_design
+    cons = [parse_constraint(c) for c in ("margin>=0.2", "strain<=0.15", "static_deflection<=1 mm")]
+    var = [parse_vary("support.thickness=1 mm:10 mm")]
+    print(f"\nrun_design, 41-point grid + 12 refinement rounds (the CLI defaults), best of {repeat}; CPU s")
+    for name, m in (("paper_running", base), ("paper_running, constant E, eta", constant_layer(base))):
+        for method in ("direct", "auto"):
+            c, w, res = _cpu(
+                lambda: run_design(m, op, var, cons, ["foundation_force"], progress=False, method=method), repeat
+            )
+            print(f"{name:<34} method={method:<8} {res.cat_index.size:>5} designs {c:>7.2f} CPU s {w:>7.2f} wall s")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser()
     p.add_argument("--quick", action="store_true", help="fewer repeats and designs")
+    p.add_argument("--batched", action="store_true", help="only the before/after of the batched design evaluation")
+    p.add_argument("--before", default=BEFORE, help=f"git revision of the 'before' design/batch.py (default {BEFORE})")
     args = p.parse_args(argv)
+    if args.batched:
+        return batched_designs(args)
     repeat = 2 if args.quick else 5
     machine = rbh.load_machine("paper_running")  # viscoelastic layer: K(omega) evaluated at every speed
     system = machine.system()

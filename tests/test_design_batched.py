@@ -209,3 +209,26 @@ def test_designs_failing_the_expansion_check_take_the_direct_path(monkeypatch):
 def test_bad_method_is_refused():
     with pytest.raises(InputError, match="method"):
         _run(machine(), "loop", n=3)
+
+
+@pytest.mark.filterwarnings("ignore::rbh.errors.RbhWarning")
+def test_block_solve_equals_the_dense_solve():
+    """The direct path's closed-form 2x2 blocks (x and y decouple) and its LAPACK path for larger blocks
+    give the dense solve's numbers, on the frequency-dependent layer of paper_running."""
+    from rbh.design.batch import Category, evaluate_designs
+
+    m = rbh.load_machine("paper_running")
+    U = m.extras["unbalance"].moment_kg_m(m.masses, OPERATING[1])
+    designs = [{"thickness": t} for t in (1.5e-3, 3.3e-3, 7e-3)]
+    out = {}
+    for blocks in ("2x2", None, "one 4x4"):
+        cat = Category(m, SPEEDS, BAND, U)
+        assert not cat.modal and cat.blocks == [[0, 2], [1, 3]]  # K(omega) of the PU law: the direct path
+        if blocks != "2x2":
+            cat.blocks = None if blocks is None else [[0, 1, 2, 3]]
+        out[blocks] = evaluate_designs(cat, designs, OPERATING, False)
+    for blocks in (None, "one 4x4"):
+        for key in ("foundation_force", "amplitude", "static_deflection", "strain"):
+            np.testing.assert_allclose(out["2x2"][key], out[blocks][key], rtol=RTOL, err_msg=key)
+        for x, y in zip(out["2x2"]["critical_rpm"], out[blocks]["critical_rpm"]):
+            np.testing.assert_allclose(x, y, rtol=1e-8)  # golden section: ~sqrt(eps) of a peak width

@@ -160,6 +160,9 @@ class Category:
         self.K0_rest = np.array(self.rest.K(0.0)[0].real)
         self.f_static = self.rest.static_force()
         self.ju = self.rest.index(f"x_{node}", "unbalance.node")  # the unbalance node (also the response node)
+        comps = self.rest.components()
+        #: groups of DOFs the direct solve decouples (None: one dense solve)
+        self.blocks = comps if len(comps) > 1 else None
         self.D_rest = self._rest_dynamic(self.omega)
         self.D_band = self._rest_dynamic(self.omega_band)
         self.F = unbalance_force(self.rest, node, U, phase, self.omega)
@@ -266,12 +269,47 @@ class Category:
         return np.broadcast_to(M, K.shape), C, K
 
     def _solve(self, D_rest, Z, F):
-        """Q for D = D_rest (.., n, n) + diag(Z) on the housing DOFs; Z (.., 2), F (.., n)."""
-        D = np.array(np.broadcast_to(D_rest, Z.shape[:-1] + D_rest.shape[-2:]))
+        """Q for D = D_rest (.., n, n) + diag(Z) on the housing DOFs; Z (.., 2), F (.., n).
+
+        The layer adds to the diagonal only, so D decouples as D_rest does (:meth:`System.components`:
+        x and y of an isotropic or orthotropic machine): blocks of two DOFs are solved in closed form
+        (Cramer's rule, elementwise over designs and speeds), larger ones by LAPACK.
+        """
         jo = self.jo
-        D[..., jo, jo] += Z[..., 0]
-        D[..., jo + 1, jo + 1] += Z[..., 1]
-        return np.linalg.solve(D, np.broadcast_to(F, D.shape[:-1])[..., None])[..., 0]
+        shape = np.broadcast_shapes(Z.shape[:-1], D_rest.shape[:-2], F.shape[:-1])
+        if self.blocks is None:
+            D = np.array(np.broadcast_to(D_rest, shape + D_rest.shape[-2:]))
+            D[..., jo, jo] += Z[..., 0]
+            D[..., jo + 1, jo + 1] += Z[..., 1]
+            return np.linalg.solve(D, np.broadcast_to(F, shape + F.shape[-1:])[..., None])[..., 0]
+        Q = np.zeros(shape + (self.n,), dtype=complex)
+
+        def entry(i, j):
+            d = D_rest[..., i, j]
+            if i == j and i in (jo, jo + 1):
+                d = d + Z[..., i - jo]
+            return d
+
+        for block in self.blocks:
+            if len(block) == 2:
+                p, q = block
+                a, b, c, d = entry(p, p), entry(p, q), entry(q, p), entry(q, q)
+                det = a * d - b * c
+                Q[..., p] = (d * F[..., p] - b * F[..., q]) / det
+                Q[..., q] = (a * F[..., q] - c * F[..., p]) / det
+            else:
+                D = np.stack(
+                    [np.stack([np.broadcast_to(entry(i, j), shape) for j in block], axis=-1) for i in block], axis=-2
+                )
+                Fb = np.broadcast_to(F[..., block], shape + (len(block),))
+                Q[..., block] = np.linalg.solve(D, Fb[..., None])[..., 0]
+        if not np.all(np.isfinite(Q)):
+            raise InputError(
+                "speed",
+                "the speed grid",
+                "speeds away from an undamped resonance of a design (D is singular there: add damping)",
+            )
+        return Q
 
 
 def _interp_Z(speeds, Zs, idx, s):
@@ -308,6 +346,7 @@ class _Modal:
         ju, jo = cat.ju, cat.jo
         outputs = [ju, ju + 1, jo, jo + 1]
         self.cat = cat
+        self._sub = None
         if any(ju in b and ju + 1 in b for b in batch.blocks(M, C, K)):
             exp = batch.expansion(M, C, K, [ju, ju + 1], outputs)
             self.lam, self.ok = exp.lam, exp.ok
@@ -331,16 +370,19 @@ class _Modal:
         """Orbit semi-major axis at the unbalance node of designs ``idx`` at speeds ``s_hz`` (P,), or its
         derivative in omega (``slope``): dQ/dw = c' H + c H' with H' = sum -i R / (i w - lambda)^2."""
         w = 2 * np.pi * np.asarray(s_hz, dtype=float)
-        R = self.R[idx][:, :, :2]  # (P, 2n, 2)
-        g = 1.0 / (1j * w[:, None] - self.lam[idx])  # (P, 2n)
-        H = (g[:, None, :] @ R)[:, 0]  # (P, 2)
+        if self._sub is None or self._sub[0] is not idx:
+            # the refinement asks for the same peaks many times: gather their poles and residues once
+            self._sub = (idx, self.lam[idx], self.R[idx][:, :, :2])
+        _, lam, R = self._sub  # (P, 2n), (P, 2n, 2)
+        g = 1.0 / (1j * w[:, None] - lam)  # (P, 2n)
+        H = np.einsum("pr,pro->po", g, R)  # (P, 2)
         rot = self.cat.U * np.exp(1j * self.cat.phase)
         q = (rot * w**2)[:, None] * H  # X, Y
         fwd, bwd = q[:, 0] + 1j * q[:, 1], q[:, 0] - 1j * q[:, 1]
         af, ab = np.abs(fwd), np.abs(bwd)
         if not slope:
             return (af + ab) / 2
-        dH = ((-1j * g * g)[:, None, :] @ R)[:, 0]
+        dH = np.einsum("pr,pro->po", -1j * g * g, R)
         dq = (2 * rot * w)[:, None] * H + (rot * w**2)[:, None] * dH
         dfwd, dbwd = dq[:, 0] + 1j * dq[:, 1], dq[:, 0] - 1j * dq[:, 1]
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -407,9 +449,10 @@ def evaluate_designs(cat: Category, values_list: list[dict], operating, need_tem
     strains = np.empty(N)
     modal = cat.modal and method == "auto"
     chunk = max(1, _CHUNK_POINTS // (cat.n_speed * max(1, cat.n // 4) ** 2))
-    if modal:
-        # its largest temporary is (designs, speeds, 2n) complex, a quarter of the direct solve's (.., n, n)
-        # with LAPACK's copies: four times the designs per chunk, in the same memory
+    if modal or (cat.blocks is not None and max(map(len, cat.blocks)) <= 2):
+        # their largest temporaries are (designs, speeds, 2n) complex (modal) or a few (designs, speeds) per
+        # 2x2 block (closed-form solve), a quarter of the dense solve's (.., n, n) with LAPACK's copies:
+        # four times the designs per chunk, in the same memory
         chunk *= 4
     for start in range(0, N, chunk):
         sl = slice(start, min(N, start + chunk))
