@@ -140,12 +140,39 @@ def batched_designs(args):
     cons = [parse_constraint(c) for c in ("margin>=0.2", "strain<=0.15", "static_deflection<=1 mm")]
     var = [parse_vary("support.thickness=1 mm:10 mm")]
     print(f"\nrun_design, 41-point grid + 12 refinement rounds (the CLI defaults), best of {repeat}; CPU s")
+    from rbh.design import study
+
+    def run_before(m):
+        # today's run_design (grid, refinement, ranking) on the 'before' evaluation of the designs
+        def evaluate(cat, values, operating, need_T, method):
+            res = before.evaluate_designs(cat, values, operating, need_T)
+            return {**res, "path": np.full(len(values), "direct", dtype=object)}
+
+        saved = study.Category, study.evaluate_designs
+        study.Category, study.evaluate_designs = before.Category, evaluate
+        try:
+            return run_design(m, op, var, cons, ["foundation_force"], progress=False)
+        finally:
+            study.Category, study.evaluate_designs = saved
+
     for name, m in (("paper_running", base), ("paper_running, constant E, eta", constant_layer(base))):
-        for method in ("direct", "auto"):
-            c, w, res = _cpu(
-                lambda: run_design(m, op, var, cons, ["foundation_force"], progress=False, method=method), repeat
+        rows = [("before", lambda: run_before(m))] if before is not None else []
+        rows += [
+            (
+                f"method={meth}",
+                lambda meth=meth: run_design(m, op, var, cons, ["foundation_force"], progress=False, method=meth),
             )
-            print(f"{name:<34} method={method:<8} {res.cat_index.size:>5} designs {c:>7.2f} CPU s {w:>7.2f} wall s")
+            for meth in ("direct", "auto")
+        ]
+        ref = None
+        for label, fn in rows:
+            c, w, res = _cpu(fn, repeat)
+            ref = c if ref is None else ref
+            best = res.values["support.thickness"][res.best] * 1e3
+            print(
+                f"{name:<34} {label:<14} {res.cat_index.size:>5} designs {c:>7.2f} CPU s {w:>7.2f} wall s "
+                f"{ref / c:>6.2f}x  best t = {best:.6g} mm"
+            )
 
 
 def main(argv=None):

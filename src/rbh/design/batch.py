@@ -160,6 +160,7 @@ class Category:
         self.K0_rest = np.array(self.rest.K(0.0)[0].real)
         self.f_static = self.rest.static_force()
         self.ju = self.rest.index(f"x_{node}", "unbalance.node")  # the unbalance node (also the response node)
+        self._rest_constant = self.rest.is_constant
         comps = self.rest.components()
         #: groups of DOFs the direct solve decouples (None: one dense solve)
         self.blocks = comps if len(comps) > 1 else None
@@ -191,11 +192,19 @@ class Category:
 
     def _rest_dynamic(self, omega):
         w = np.asarray(omega, dtype=float)[:, None, None]
-        if self.rest.is_constant:  # assembled once: the refinement calls this at every iteration
+        if self._rest_constant:  # assembled once: the refinement calls this at every iteration
             M, C, K = self._mck
             return K + 1j * w * C - w**2 * M
         a = system_arrays(self.rest, omega)
         return a["K"] + 1j * w * a["C"] - w**2 * self.rest.M
+
+    def force(self, omega):
+        """The unbalance force (P, n) at speeds ``omega`` (P,) rad/s (as :func:`unbalance_force`)."""
+        F = np.zeros((omega.size, self.n), dtype=complex)
+        amp = self.U * omega**2 * np.exp(1j * self.phase)
+        F[:, self.ju] = amp
+        F[:, self.ju + 1] = -1j * amp
+        return F
 
     @property
     def _mck(self):
@@ -276,33 +285,39 @@ class Category:
         (Cramer's rule, elementwise over designs and speeds), larger ones by LAPACK.
         """
         jo = self.jo
-        shape = np.broadcast_shapes(Z.shape[:-1], D_rest.shape[:-2], F.shape[:-1])
         if self.blocks is None:
+            shape = np.broadcast_shapes(Z.shape[:-1], D_rest.shape[:-2], F.shape[:-1])
             D = np.array(np.broadcast_to(D_rest, shape + D_rest.shape[-2:]))
             D[..., jo, jo] += Z[..., 0]
             D[..., jo + 1, jo + 1] += Z[..., 1]
-            return np.linalg.solve(D, np.broadcast_to(F, shape + F.shape[-1:])[..., None])[..., 0]
-        Q = np.zeros(shape + (self.n,), dtype=complex)
+            Q = np.linalg.solve(D, np.broadcast_to(F, shape + F.shape[-1:])[..., None])[..., 0]
+        else:
+            parts = {}
 
-        def entry(i, j):
-            d = D_rest[..., i, j]
-            if i == j and i in (jo, jo + 1):
-                d = d + Z[..., i - jo]
-            return d
+            def entry(i, j):
+                d = D_rest[..., i, j]
+                return d + Z[..., i - jo] if i == j and jo <= i <= jo + 1 else d
 
-        for block in self.blocks:
-            if len(block) == 2:
-                p, q = block
-                a, b, c, d = entry(p, p), entry(p, q), entry(q, p), entry(q, q)
-                det = a * d - b * c
-                Q[..., p] = (d * F[..., p] - b * F[..., q]) / det
-                Q[..., q] = (a * F[..., q] - c * F[..., p]) / det
-            else:
-                D = np.stack(
-                    [np.stack([np.broadcast_to(entry(i, j), shape) for j in block], axis=-1) for i in block], axis=-2
-                )
-                Fb = np.broadcast_to(F[..., block], shape + (len(block),))
-                Q[..., block] = np.linalg.solve(D, Fb[..., None])[..., 0]
+            for block in self.blocks:
+                if len(block) == 2:
+                    p, q = block
+                    a, b, c, d = entry(p, p), entry(p, q), entry(q, p), entry(q, q)
+                    det = a * d - b * c
+                    parts[p] = (d * F[..., p] - b * F[..., q]) / det
+                    parts[q] = (a * F[..., q] - c * F[..., p]) / det
+                else:
+                    shape = np.broadcast_shapes(Z.shape[:-1], D_rest.shape[:-2], F.shape[:-1])
+                    D = np.stack(
+                        [np.stack([np.broadcast_to(entry(i, j), shape) for j in block], axis=-1) for i in block],
+                        axis=-2,
+                    )
+                    Fb = np.broadcast_to(F[..., block], shape + (len(block),))
+                    X = np.linalg.solve(D, Fb[..., None])[..., 0]
+                    parts.update({k: X[..., r] for r, k in enumerate(block)})
+            shape = np.broadcast_shapes(*(v.shape for v in parts.values()))
+            Q = np.empty(shape + (self.n,), dtype=complex)
+            for k, v in parts.items():
+                Q[..., k] = v
         if not np.all(np.isfinite(Q)):
             raise InputError(
                 "speed",
@@ -314,7 +329,7 @@ class Category:
 
 def _interp_Z(speeds, Zs, idx, s):
     """Z of designs ``idx`` at speeds ``s``, linear in speed between the grid points."""
-    j = np.clip(np.searchsorted(speeds, s) - 1, 0, speeds.size - 2)
+    j = np.minimum(np.maximum(speeds.searchsorted(s) - 1, 0), speeds.size - 2)
     w = ((s - speeds[j]) / (speeds[j + 1] - speeds[j]))[:, None]
     return (1 - w) * Zs[idx, j] + w * Zs[idx, j + 1]
 
@@ -417,11 +432,9 @@ def _response_direct(cat: Category, Zs, Zb, idx=None):
     amp = orbit_axes(Q[..., cat.ji], Q[..., cat.ji + 1])[0]
 
     def evaluate(j, s):
-        w = 2 * np.pi * np.asarray(s, dtype=float)
-        Dr = cat._rest_dynamic(w)
-        Z = _interp_Z(cat.speeds, Zs, j, np.asarray(s, dtype=float))
-        F = unbalance_force(cat.rest, cat.node, cat.U, cat.phase, w)
-        q = cat._solve(Dr, Z, F)
+        s = np.asarray(s, dtype=float)
+        w = 2 * np.pi * s
+        q = cat._solve(cat._rest_dynamic(w), _interp_Z(cat.speeds, Zs, j, s), cat.force(w))
         return orbit_axes(q[:, cat.ji], q[:, cat.ji + 1])[0]
 
     crit = batch_criticals(cat.speeds, amp, evaluate)

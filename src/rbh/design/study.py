@@ -243,6 +243,8 @@ class DesignResult(Result):
                 "evaluated": "count (designs)",
                 "feasible": "count (designs; a design's own: bool)",
                 "designs": "count",
+                "designs_by_modal_expansion": "count (designs)",
+                "designs_by_direct_solve": "count (designs)",
             }
         )
         return {
