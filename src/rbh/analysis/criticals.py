@@ -106,6 +106,7 @@ def batch_criticals(speeds: np.ndarray, amp: np.ndarray, evaluate, slope=None) -
     n2 = np.full(ci.size, np.nan)
     under = amp[ci] < half[:, None]  # (P, ns): below half power on the grid
     col = np.arange(ns)[None, :]
+    brackets = []  # per side: (which peaks, lower, upper)
     for side in (-1, 1):
         lo = np.full(ci.size, np.nan)
         hi = np.full(ci.size, np.nan)
@@ -121,22 +122,23 @@ def batch_criticals(speeds: np.ndarray, amp: np.ndarray, evaluate, slope=None) -
             has = m.any(axis=1)
             lo[has] = np.maximum(speeds[j[has] - 1], n_c[has])
             hi[has] = speeds[j[has]]
-        ok = np.isfinite(lo)
-        if ok.any():
-            idx = ci[ok]
-            x0, x1 = lo[ok], hi[ok]
-            target = half[ok]
-            for _ in range(_BISECT_ITERATIONS):
-                mid = (x0 + x1) / 2
-                above = evaluate(idx, mid) >= target
-                # left side: amplitude rises with speed; right side: it falls
-                if side < 0:
-                    x1 = np.where(above, mid, x1)
-                    x0 = np.where(above, x0, mid)
-                else:
-                    x0 = np.where(above, mid, x0)
-                    x1 = np.where(above, x1, mid)
-            (n1 if side < 0 else n2)[ok] = (x0 + x1) / 2
+        ok = np.flatnonzero(np.isfinite(lo))
+        brackets.append((ok, lo[ok], hi[ok]))
+    # both sides bisected together, one model evaluation per step (each point's arithmetic is its own)
+    (left, lo_l, hi_l), (right, lo_r, hi_r) = brackets
+    if left.size or right.size:
+        idx = np.concatenate([ci[left], ci[right]])
+        x0, x1 = np.concatenate([lo_l, lo_r]), np.concatenate([hi_l, hi_r])
+        target = np.concatenate([half[left], half[right]])
+        rising = np.arange(idx.size) < left.size  # left side: amplitude rises with speed; right side: it falls
+        for _ in range(_BISECT_ITERATIONS):
+            mid = (x0 + x1) / 2
+            above = evaluate(idx, mid) >= target
+            up = above == rising  # the crossing lies below mid
+            x1 = np.where(up, mid, x1)
+            x0 = np.where(up, x0, mid)
+        n1[left] = ((x0 + x1) / 2)[: left.size]
+        n2[right] = ((x0 + x1) / 2)[left.size :]
     for p in range(ci.size):
         has = np.isfinite(n1[p]) and np.isfinite(n2[p]) and n2[p] > n1[p]
         out[ci[p]].append(
