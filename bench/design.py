@@ -7,8 +7,9 @@ process (a Python loop over speeds solving D(Omega) q = F one speed at a time).
 ``--batched`` (alone, or with the rest) compares the design evaluation before and
 after it moved onto :mod:`rbh.analysis.batch`: "before" is
 ``src/rbh/design/batch.py`` as it was at git revision ``REV`` (default: the commit
-before that change), loaded from git into this process next to the current
-one; both evaluate the same designs of the same categories.
+before that change) with the critical-speed search of ``src/rbh/analysis/unbalance.py``
+of that revision, loaded from git into this process next to the current modules;
+both evaluate the same designs of the same categories.
 """
 
 from __future__ import annotations
@@ -65,19 +66,31 @@ def batched(system, spec, U, speeds):
 BEFORE = "95e01da"
 
 
-def _before_module(rev: str):
-    """``rbh.design.batch`` as it was at ``rev`` (from git), imported as a sibling module; None without git."""
+def _module_at(rev: str, path: str, name: str, package: str):
+    """The module ``path`` as it was at git revision ``rev``, imported under ``name``; None without git."""
     root = Path(__file__).resolve().parents[1]
     try:
         text = subprocess.run(
-            ["git", "show", f"{rev}:src/rbh/design/batch.py"], cwd=root, capture_output=True, text=True, check=True
+            ["git", "show", f"{rev}:{path}"], cwd=root, capture_output=True, text=True, check=True
         ).stdout
     except (OSError, subprocess.CalledProcessError):
         return None
-    spec = importlib.util.spec_from_loader("rbh.design._batch_before", loader=None)
-    mod = importlib.util.module_from_spec(spec)
-    mod.__package__ = "rbh.design"
-    exec(compile(text, f"{rev}:src/rbh/design/batch.py", "exec"), mod.__dict__)
+    mod = importlib.util.module_from_spec(importlib.util.spec_from_loader(name, loader=None))
+    mod.__package__ = package
+    sys.modules[name] = mod  # dataclasses look their module up there
+    exec(compile(text, f"{rev}:{path}", "exec"), mod.__dict__)
+    return mod
+
+
+def _before_module(rev: str):
+    """``rbh.design.batch`` as it was at ``rev``, with the critical-speed search of that revision too."""
+    mod = _module_at(rev, "src/rbh/design/batch.py", "rbh.design._batch_before", "rbh.design")
+    # the search lives in analysis/criticals.py since the split of unbalance.py, in unbalance.py before it
+    old = _module_at(rev, "src/rbh/analysis/criticals.py", "rbh.analysis._criticals_before", "rbh.analysis")
+    old = old or _module_at(rev, "src/rbh/analysis/unbalance.py", "rbh.analysis._unbalance_before", "rbh.analysis")
+    if mod is None or old is None:
+        return None
+    mod.batch_criticals = old.batch_criticals
     return mod
 
 
