@@ -54,6 +54,9 @@ Two evaluation paths, chosen per category (``method="auto"``):
   an approximation (the speed step) otherwise.  Designs whose modal expansion
   fails its self-check take this path too.
 
+The modal path's response is :mod:`rbh.design.modal_response`, the temperature
+metric :mod:`rbh.design.layer_temperature`.
+
 Per design in Python on both paths: building the layer (``dataclasses.replace``),
 its ``stiffness_from_moduli`` call and its strain law (``static_report``: each
 layer type has its own strain definitions); and the self-heating fixed point
@@ -70,7 +73,7 @@ import warnings
 import numpy as np
 
 from ..analysis import batch
-from ..analysis.thermal import DEFAULT_LIMIT_K, ThermalSettings, layer_volume
+from ..analysis.thermal import DEFAULT_LIMIT_K
 from ..analysis.unbalance import (
     batch_criticals,
     orbit_axes,
@@ -82,6 +85,8 @@ from ..analysis.unbalance import (
 from ..errors import InputError, RbhWarning
 from ..materials import Moduli, NoShift
 from ..system import System
+from .layer_temperature import _slab_temperature, layer_temperatures  # noqa: F401  (_slab_temperature: re-export)
+from .modal_response import response_modal
 
 __all__ = ["Category", "METHODS", "METRICS", "evaluate_designs"]
 
@@ -334,96 +339,6 @@ def _interp_Z(speeds, Zs, idx, s):
     return (1 - w) * Zs[idx, j] + w * Zs[idx, j + 1]
 
 
-def _slab_temperature(t, k, qdot, T1, T2, h1, h2, which="mean"):
-    """Mean (or peak) temperature of the slab of :func:`rbh.analysis.thermal.slab_temperature`, vectorised."""
-    R1 = 0.0 if h1 is None else 1.0 / h1
-    R2 = 0.0 if h2 is None else 1.0 / h2
-    a = (T2 - T1 + qdot * t**2 / (2 * k) + R2 * qdot * t) / (t + (R1 + R2) * k)
-    T0 = T1 + R1 * k * a
-    if which == "mean":
-        return T0 + a * t / 2 - qdot * t**2 / (6 * k)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.where(qdot > 0, np.clip(a * k / np.where(qdot > 0, qdot, 1.0), 0.0, t), np.where(a > 0, t, 0.0))
-    return T0 + a * z - qdot * z**2 / (2 * k)
-
-
-class _Modal:
-    """The unbalance response of constant-coefficient designs from the poles and residues of
-    :func:`rbh.analysis.batch.expansion`.
-
-    The forward force U w^2 e^{i phi} (1, -i) on (x_u, y_u) combines the two input columns of the residues
-    once, R_u = R_x - i R_y, so that Q(w) = U w^2 e^{i phi} sum_r R_u,r / (i w - lambda_r): one pole sum
-    per output instead of two.
-    """
-
-    def __init__(self, cat: Category, kc, cv):
-        M, C, K = cat.matrices(kc, cv)
-        ju, jo = cat.ju, cat.jo
-        outputs = [ju, ju + 1, jo, jo + 1]
-        self.cat = cat
-        self._sub = None
-        if any(ju in b and ju + 1 in b for b in batch.blocks(M, C, K)):
-            exp = batch.expansion(M, C, K, [ju, ju + 1], outputs)
-            self.lam, self.ok = exp.lam, exp.ok
-            self.R = exp.R[..., 0] - 1j * exp.R[..., 1]  # (N, 2n, 4 outputs x_u y_u x_o y_o)
-        else:
-            # x and y uncoupled (an isotropic or orthotropic machine): one expansion per direction, each of
-            # its own block (half the size: an eigen-decomposition costs ~ n^3), their poles side by side
-            ex = batch.expansion(M, C, K, [ju], outputs)
-            ey = batch.expansion(M, C, K, [ju + 1], outputs)
-            self.lam = np.concatenate([ex.lam, ey.lam], axis=1)
-            self.R = np.concatenate([ex.R[..., 0], -1j * ey.R[..., 0]], axis=1)
-            self.ok = ex.ok & ey.ok
-
-    def response(self, omega):
-        """Q (N, nw, 4) at ``omega`` (nw,) rad/s."""
-        g = 1.0 / (1j * omega[None, :, None] - self.lam[:, None, :])  # (N, nw, 2n)
-        c = self.cat.U * omega**2 * np.exp(1j * self.cat.phase)
-        return c[None, :, None] * (g @ self.R)
-
-    def amplitude(self, idx, s_hz, slope: bool = False):
-        """Orbit semi-major axis at the unbalance node of designs ``idx`` at speeds ``s_hz`` (P,), or its
-        derivative in omega (``slope``): dQ/dw = c' H + c H' with H' = sum -i R / (i w - lambda)^2."""
-        w = 2 * np.pi * np.asarray(s_hz, dtype=float)
-        if self._sub is None or self._sub[0] is not idx:
-            # the refinement asks for the same peaks many times: gather their poles and residues once
-            self._sub = (idx, self.lam[idx], self.R[idx][:, :, :2])
-        _, lam, R = self._sub  # (P, 2n), (P, 2n, 2)
-        g = 1.0 / (1j * w[:, None] - lam)  # (P, 2n)
-        H = np.einsum("pr,pro->po", g, R)  # (P, 2)
-        rot = self.cat.U * np.exp(1j * self.cat.phase)
-        q = (rot * w**2)[:, None] * H  # X, Y
-        fwd, bwd = q[:, 0] + 1j * q[:, 1], q[:, 0] - 1j * q[:, 1]
-        af, ab = np.abs(fwd), np.abs(bwd)
-        if not slope:
-            return (af + ab) / 2
-        dH = np.einsum("pr,pro->po", -1j * g * g, R)
-        dq = (2 * rot * w)[:, None] * H + (rot * w**2)[:, None] * dH
-        dfwd, dbwd = dq[:, 0] + 1j * dq[:, 1], dq[:, 0] - 1j * dq[:, 1]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            # a circular orbit has no backward part (ab = 0): its term vanishes
-            t_f = np.where(af > 0, (np.conj(fwd) * dfwd).real / af, 0.0)
-            t_b = np.where(ab > 0, (np.conj(bwd) * dbwd).real / ab, 0.0)
-        return (t_f + t_b) / 2
-
-
-def _response_modal(cat: Category, kc, cv):
-    """Grid amplitude, criticals, band response of constant-coefficient designs (rbh.analysis.batch); the
-    designs whose expansion failed its self-check are flagged (``ok`` False) for the direct path."""
-    modal = _Modal(cat, kc, cv)
-    Q = modal.response(cat.omega)
-    amp = orbit_axes(Q[..., 0], Q[..., 1])[0]
-    ok = modal.ok
-    crit = batch_criticals(
-        cat.speeds,
-        np.where(ok[:, None], amp, 0.0),  # failed designs: no peak here, the direct path finds them
-        modal.amplitude,
-        slope=lambda idx, s: modal.amplitude(idx, s, True),
-    )
-    Qb = modal.response(cat.omega_band)
-    return amp, crit, Qb[..., 0:2], Qb[..., 2:4], ok
-
-
 def _response_direct(cat: Category, Zs, Zb, idx=None):
     """Grid amplitude, criticals, band response by the batched direct solve of D_rest + Z (any layer)."""
     if idx is not None:
@@ -477,7 +392,7 @@ def evaluate_designs(cat: Category, values_list: list[dict], operating, need_tem
             strains[sl] = [s.static_report(q, k * q)["strain"] for s, q, k in zip(sup, qs, k0)]
         out["static_deflection"][sl] = np.hypot(qs[:, 0], qs[:, 1])
         if modal:
-            amp, crit, qu, qo, ok = _response_modal(cat, kc, cv)
+            amp, crit, qu, qo, ok = response_modal(cat, kc, cv)
             bad = np.flatnonzero(~ok)
             if bad.size:
                 _, crit_d, qu_d, qo_d = _response_direct(cat, Zs, Zb, bad)
@@ -492,7 +407,7 @@ def evaluate_designs(cat: Category, values_list: list[dict], operating, need_tem
         out["amplitude"][sl] = orbit_axes(qu[..., 0], qu[..., 1])[0].max(axis=1)
         _margins(crit, start, lo, hi, out)
         if need_temperature and cat.T_table is not None:
-            out["temperature"][sl] = _temperatures(cat, sup, Zb, ZT, qo)
+            out["temperature"][sl] = layer_temperatures(cat, sup, Zb, ZT, qo)
     out["strain"] = strains
     out["path"] = path
     return out
@@ -516,39 +431,3 @@ def _margins(crit, start: int, lo: float, hi: float, out: dict) -> None:
     first = np.r_[0, np.cumsum(n_per)[:-1]][has]  # each design's first critical in the flat list
     out["margin"][start + has] = np.minimum.reduceat(sm, first)
     out["api_margin"][start + has] = np.minimum.reduceat(sm - req, first)
-
-
-def _temperatures(cat: Category, supports, Zb, ZT, qo_band):
-    th: ThermalSettings = cat.thermal
-    N = len(supports)
-    w_b = cat.omega_band
-    # loss at ambient moduli over the band; the heating is taken at the band speed of the largest loss
-    P_b = 0.5 * np.real(np.sum(np.conj(1j * w_b[None, :, None] * qo_band) * Zb * qo_band, axis=-1))
-    b = np.argmax(P_b, axis=1)
-    rows = np.arange(N)
-    ZTb = ZT[rows, :, b, :]  # (N, nT, 2)
-    w = w_b[b][:, None]  # (N, 1)
-    Dr = cat.D_band[b][:, None]  # (N, 1, n, n)
-    F = cat.F_band[b][:, None]  # (N, 1, n)
-    Q = cat._solve(Dr, ZTb, F)  # (N, nT, n)
-    qo = Q[..., cat.jo : cat.jo + 2]
-    P = 0.5 * np.real(np.sum(np.conj(1j * w[..., None] * qo) * ZTb * qo, axis=-1))  # (N, nT)
-    V = np.array([layer_volume(s) for s in supports])
-    t = np.array([s.thickness for s in supports])
-    T_out = _slab_temperature(
-        t[:, None], th.conductivity, P / V[:, None], cat.T1, cat.T2, th.h_housing, th.h_foundation, th.modulus_at
-    )
-    g = T_out - cat.T_table[None, :]
-    result = np.full(N, math.inf)
-    nonpos = g <= 0
-    has = nonpos.any(axis=1)
-    first = np.argmax(nonpos, axis=1)
-    for d in np.flatnonzero(has):
-        j = first[d]
-        if j == 0:
-            result[d] = T_out[d, 0]
-            continue
-        g0, g1 = g[d, j - 1], g[d, j]
-        x0, x1 = cat.T_table[j - 1], cat.T_table[j]
-        result[d] = x0 + (x1 - x0) * g0 / (g0 - g1)
-    return result
