@@ -49,8 +49,6 @@ def test_the_library_names_python_parameters():
 
 #: modules another change owns now, whose messages still name a CLI flag (listed, to be cleaned up there)
 OWNED_ELSEWHERE = {
-    "analysis/unbalance.py",  # "(service_speed in [unbalance], or --operating)"
-    "design/study.py",  # "at least one --vary KEY=RANGE"
     "study/cluster.py",  # "either --workers or --scheduler"
     "nonlinear/transient.py",  # "(or --forcing-frequency)"
     "nonlinear/modes.py",  # warnings "raise --harmonics"

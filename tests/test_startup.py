@@ -189,7 +189,7 @@ def test_a_parser_built_for_one_command_reads_it_as_the_complete_one():
     ):
         one = cli.build_parser(cli.requested_command(argv))
         a, b = vars(one.parse_args(argv)), vars(full.parse_args(argv))
-        # a command's run may be wrapped per parser (commands.common.in_option_terms): compare what it wraps
+        # compare the function a command's run wraps, if it is wrapped per parser
         fa, fb = (getattr(d["func"], "__wrapped__", d.pop("func")) for d in (a, b))
         assert fa is fb
         assert a == b

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib
-import re
 import sys
 import warnings
 from collections.abc import Collection, Sequence
@@ -99,14 +98,11 @@ def requested_command(argv: Sequence[str]) -> tuple[str, ...]:
     return ()
 
 
-#: library parameter names whose option is spelt differently (the rest map by argparse's dest)
-PARAMETER_OPTIONS = {
-    "reference_frequency_hz": "--frequency",
-    "speed_hz": "--speed",
-    "mapping": "--map",
-    "override": "--set",
-    "overrides": "--set",
-}
+def option_field(field: str, parser: argparse.ArgumentParser | None) -> str:
+    """The command-line spelling of an error's field (:func:`rbh.commands.common.option_field`)."""
+    from .commands.common import option_field  # a command module: not imported for rbh --help
+
+    return option_field(field, parser)
 
 
 def _command_parser(parser: argparse.ArgumentParser, command: str) -> argparse.ArgumentParser | None:
@@ -114,27 +110,6 @@ def _command_parser(parser: argparse.ArgumentParser, command: str) -> argparse.A
         if isinstance(action, argparse._SubParsersAction):
             return action.choices.get(command)
     return None
-
-
-def option_field(field: str, parser: argparse.ArgumentParser | None) -> str:
-    """The command-line spelling of an error's field: the library's parameter name -> the command's option.
-
-    ``weight`` -> ``--weight``, ``params[k_pu]`` -> ``--params k_pu``; a
-    configuration key (``support.thickness``) or a name the command has no
-    option for is left as it is.
-    """
-    m = re.fullmatch(r"([A-Za-z_]\w*)((?:\[[^\]]*\])?)", field)
-    if parser is None or m is None:
-        return field
-    options = {a.dest: max(a.option_strings, key=len) for a in parser._actions if a.option_strings}
-    known = set(options.values())
-    name, index = m.group(1), m.group(2)
-    option = options.get(name)
-    if option is None and PARAMETER_OPTIONS.get(name) in known:
-        option = PARAMETER_OPTIONS[name]
-    if option is None:
-        return field
-    return option + (f" {index[1:-1]}" if index else "")
 
 
 def _format_warning(message, category, filename, lineno, line=None) -> str:
@@ -218,9 +193,13 @@ def _run(args, command_parser) -> int:
         show_notes()  # after the output, so that an error stays one line
         return code
     except InputError as exc:
+        from .commands.common import option_text
+
+        # the library names its parameters; the user typed options
         field = option_field(exc.field, command_parser)
-        if field != exc.field:
-            exc = InputError(field, exc.value, exc.expected)
+        expected = option_text(str(exc.expected), command_parser) if "`" in str(exc.expected) else exc.expected
+        if field != exc.field or expected != exc.expected:
+            exc = InputError(field, exc.value, expected)
         sys.stderr.write(f"rbh: error: {exc}\n")
         return EXIT_INPUT
     except OSError as exc:  # a file rbh was asked to read or write: the user's input, not a crash

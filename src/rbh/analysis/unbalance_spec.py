@@ -85,7 +85,7 @@ class UnbalanceSpec:
             raise InputError(
                 "unbalance.service_speed",
                 None,
-                f"the maximum service speed for grade {self.label} (service_speed in [unbalance], or --operating)",
+                f"the maximum service speed for grade {self.label} (service_speed in [unbalance], or an operating speed range)",
             )
         return m * self.grade / (2 * math.pi * speed)
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import functools
 import os
 import re
 import sys
@@ -21,7 +20,6 @@ __all__ = [
     "emit",
     "frequencies_from_args",
     "finish",
-    "in_option_terms",
     "machine_from_args",
     "output_dir",
     "option_text",
@@ -162,8 +160,7 @@ def emit(text: str) -> None:
 #: a library parameter named, in backquotes, in an error's text: `force`, `clip_run`, `params[k_pu]`
 _PARAMETER = re.compile(r"`([A-Za-z_]\w*)((?:\[[^\]`]*\])?)`")
 
-#: library parameter names whose option is spelt differently (the rest map by argparse's dest); the same
-#: table as rbh.cli.PARAMETER_OPTIONS, which maps an error's field (this module may not import rbh.cli)
+#: library parameter names whose option is spelt differently (the rest map by argparse's dest)
 PARAMETER_OPTIONS = {
     "reference_frequency_hz": "--frequency",
     "speed_hz": "--speed",
@@ -173,6 +170,37 @@ PARAMETER_OPTIONS = {
 }
 
 
+def _spellings(parser: argparse.ArgumentParser | None) -> dict[str, str]:
+    """A parser's options by destination, each its longest current spelling (never a former one)."""
+    options = {}
+    for a in parser._actions if parser is not None else ():
+        if a.option_strings and a.help != argparse.SUPPRESS:
+            options[a.dest] = max(a.option_strings, key=len)
+    return options
+
+
+def _spell(name: str, index: str, options: dict[str, str]) -> str | None:
+    option = options.get(name)
+    if option is None and PARAMETER_OPTIONS.get(name) in set(options.values()):
+        option = PARAMETER_OPTIONS[name]
+    if option is None:
+        return None
+    return option + (f" {index[1:-1]}" if index else "")
+
+
+def option_field(field: str, parser: argparse.ArgumentParser | None) -> str:
+    """The command-line spelling of an error's field: the library's parameter name -> the command's option.
+
+    ``weight`` -> ``--weight``, ``params[k_pu]`` -> ``--params k_pu``; a
+    configuration key (``support.thickness``) or a name the command has no
+    option for is left as it is.
+    """
+    m = re.fullmatch(r"([A-Za-z_]\w*)((?:\[[^\]]*\])?)", field)
+    if parser is None or m is None:
+        return field
+    return _spell(m.group(1), m.group(2), _spellings(parser)) or field
+
+
 def option_text(text: str, parser: argparse.ArgumentParser | None) -> str:
     """``text`` with the library parameters it names in backquotes spelt as the command's options.
 
@@ -180,41 +208,11 @@ def option_text(text: str, parser: argparse.ArgumentParser | None) -> str:
     :mod:`rbh.errors`); a parameter the command has an option for becomes that
     option (``--force``; ``params[k_pu]`` -> ``--params k_pu``), any other loses
     its quotes.  A former spelling of an option is never the one printed.
+    :func:`rbh.cli.main` applies it, with :func:`option_field`, to every
+    :class:`~rbh.errors.InputError` a command raises.
     """
-    options = {}
-    for a in parser._actions if parser is not None else ():
-        if a.option_strings and a.help != argparse.SUPPRESS:
-            options[a.dest] = max(a.option_strings, key=len)
-    known = set(options.values())
-
-    def spell(m):
-        name, index = m.group(1), m.group(2)
-        option = options.get(name) or (PARAMETER_OPTIONS.get(name) if PARAMETER_OPTIONS.get(name) in known else None)
-        if option is None:
-            return name + index
-        return option + (f" {index[1:-1]}" if index else "")
-
-    return _PARAMETER.sub(spell, text)
-
-
-def in_option_terms(run, parser: argparse.ArgumentParser):
-    """A command's ``run`` whose library errors name, in their text, the command's options.
-
-    Use as ``p.set_defaults(func=in_option_terms(run, p))``.  (:func:`rbh.cli.main`
-    maps the error's field; this maps the parameters its text names, e.g. the
-    expectation ``"... (`force` replaces ...)"`` becomes ``"... (--force replaces ...)"``.)
-    """
-
-    @functools.wraps(run)
-    def wrapped(args):
-        try:
-            return run(args)
-        except InputError as exc:
-            if "`" not in str(exc.expected):
-                raise
-            raise InputError(exc.field, exc.value, option_text(str(exc.expected), parser)) from None
-
-    return wrapped
+    options = _spellings(parser)
+    return _PARAMETER.sub(lambda m: _spell(m.group(1), m.group(2), options) or m.group(1) + m.group(2), text)
 
 
 class _DeprecatedOption(argparse.Action):

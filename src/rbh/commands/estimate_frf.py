@@ -17,7 +17,7 @@ from ..errors import DataWarning, InputError
 from ..identify.estimate import ESTIMATORS, WINDOWS, estimate_frf, signal_unit
 from ..identify.measured import MEASURABLE_KINDS
 from ..units import parse_quantity
-from .common import add_deprecated_option, check_output_path, emit, in_option_terms
+from .common import add_deprecated_option, check_output_path, emit
 
 _DOF = re.compile(r"^[avxd]_([xy]_\w+)$")
 _PREFIX_QUANTITY = {"a": "acceleration", "v": "velocity", "x": "displacement", "d": "displacement"}
@@ -102,7 +102,7 @@ def add_parser(sub):
     p.add_argument("--binary", action="store_true", help="write the UFF as binary 58b")
     p.add_argument("--plot", metavar="FILE.png", help="plot magnitude, phase and coherence")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    p.set_defaults(func=in_option_terms(run, p))
+    p.set_defaults(func=run)
 
 
 def _channels_csv(path: Path, args):

@@ -16,7 +16,7 @@ from ..identify.fit import WEIGHTS, fit_frfs
 from ..identify.measured import MEASURABLE_KINDS, apply_mapping, parse_mapping
 from ..identify.parameters import PARAMETERS
 from ..units import parse_quantity
-from .common import add_config_arguments, check_output_path, emit, in_option_terms, machine_from_args
+from .common import add_config_arguments, check_output_path, emit, machine_from_args
 from .simulate_test import parse_band
 
 _DIMENSION = {
@@ -98,7 +98,7 @@ def add_parser(sub):
     p.add_argument("--plot", metavar="FILE.png", help="overlay of measured and fitted FRFs (magnitude and phase)")
     p.add_argument("--modal-plot", metavar="FILE.png", help="stabilisation diagram of the measured modes")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (key 'params')")
-    p.set_defaults(func=in_option_terms(run, p))
+    p.set_defaults(func=run)
 
 
 def _value(name: str, text: str, option: str) -> float:

@@ -12,7 +12,7 @@ from __future__ import annotations
 from ..errors import InputError
 from ..frfdata import MEASURABLE_KINDS
 from ..identify.modal_fit import modal_fit
-from .common import add_deprecated_option, check_output_path, finish, in_option_terms
+from .common import add_deprecated_option, check_output_path, finish
 from .simulate_test import parse_band
 
 
@@ -47,7 +47,7 @@ def add_parser(sub):
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.add_argument("--csv", metavar="FILE", help="write the modes (f_n_hz, zeta, ...) as CSV")
     p.add_argument("--plot", metavar="FILE.png", help="stabilisation diagram")
-    p.set_defaults(func=in_option_terms(run, p))
+    p.set_defaults(func=run)
 
 
 def parse_orders(text: str) -> tuple[int, int]:

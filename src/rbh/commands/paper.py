@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..progress import Progress
-from .common import emit, in_option_terms
+from .common import emit
 
 
 def add_parser(sub):
@@ -19,7 +19,7 @@ def add_parser(sub):
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (new or empty)")
     p.add_argument("--force", action="store_true", help="replace a non-empty DIR")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    p.set_defaults(func=in_option_terms(run, p))
+    p.set_defaults(func=run)
 
 
 def run(args) -> int:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..units import parse_quantity, parse_speed
-from .common import add_config_arguments, add_output_arguments, finish, in_option_terms, machine_from_args, output_paths
+from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths
 from .ranges import parse_speed_range
 
 
@@ -30,7 +30,7 @@ def add_parser(sub):
     add_output_arguments(
         p, "one JSON object on stdout", "write the fixed-point iterations as CSV", "the fixed-point map T -> F(T)"
     )
-    p.set_defaults(func=in_option_terms(run, p))
+    p.set_defaults(func=run)
 
 
 def run(args) -> int:
