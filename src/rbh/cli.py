@@ -185,6 +185,9 @@ def _main(argv) -> int:
 def _run(args, command_parser) -> int:
     from .outputs import transaction
 
+    from .plausibility import forget_bare_numbers
+
+    forget_bare_numbers()  # the notes of one command run are about that run's input only
     try:
         with transaction():  # every output file appears at the end, or none does
             code = int(args.func(args) or 0)

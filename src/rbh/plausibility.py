@@ -18,7 +18,7 @@ import warnings
 from .errors import ValidityWarning
 from .units import DIMENSIONS
 
-__all__ = ["PLAUSIBLE", "bare_si_notes", "check", "derived_inputs", "remember_bare_numbers"]
+__all__ = ["PLAUSIBLE", "bare_si_notes", "check", "derived_inputs", "forget_bare_numbers", "remember_bare_numbers"]
 
 _bare: dict[str, str] = {}  # field -> "field = 4 → 4 m", in the order first seen (bounded by the schema's keys)
 _shown: set[str] = set()
@@ -80,6 +80,13 @@ def _is_bare(v) -> bool:
             return False
         return True
     return False
+
+
+def forget_bare_numbers() -> None:
+    """Start afresh: the bare numbers seen so far (by library calls, or an earlier command run in this process)
+    are not this command's to report."""
+    _bare.clear()
+    _shown.clear()
 
 
 def bare_si_notes() -> str | None:
