@@ -52,6 +52,7 @@ __all__ = [
     "VISCOUS_FACTOR",
     "Layer",
     "read_layer_common",
+    "viscous_damping_array",
 ]
 
 DAMPING_LAWS = ("paper", "equivalent-viscous", "hysteretic")
@@ -329,3 +330,31 @@ def read_layer_common(fields: Fields, default_damping: str = "hysteretic") -> di
             ) from None
     allowable = fields.number("allowable_strain", DEFAULT_ALLOWABLE_STRAIN, low=0, low_open=True)
     return {"material": material, "damping_law": law, "omega_n": omega_n, "allowable_strain": allowable}
+
+
+def viscous_damping_array(k0, law: str, omega_n, m_i, m_o) -> np.ndarray:
+    """(c_x, c_y) in N s/m of a viscous law for N designs at once (the array form of
+    :meth:`Layer.viscous_damping`).
+
+    Parameters
+    ----------
+    k0 : ndarray (N, 2) complex
+        (k*_x, k*_y) at 0 Hz of every design, N/m.
+    law : str
+        ``paper`` or ``equivalent-viscous``.
+    omega_n : str or float
+        ``"outer"``, ``"assembly"`` or a frequency in Hz (as the layer's ``omega_n``).
+    m_i, m_o : ndarray (N,) or float
+        Node masses, kg.
+    """
+    k0 = np.asarray(k0)
+    if law not in VISCOUS_FACTOR:
+        raise ValueError(f"the {law!r} law has no viscous damping")
+    k = k0.real
+    if omega_n == "outer":
+        wn = np.sqrt(k / np.asarray(m_o, dtype=float)[..., None])
+    elif omega_n == "assembly":
+        wn = np.sqrt(k / (np.asarray(m_i, dtype=float) + np.asarray(m_o, dtype=float))[..., None])
+    else:
+        wn = np.full(k.shape, 2 * math.pi * float(omega_n))
+    return VISCOUS_FACTOR[law] * k0.imag / wn

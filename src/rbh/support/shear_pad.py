@@ -45,12 +45,26 @@ from ..fields import Fields
 from ..materials import ConstantMaterial
 from .layer import DAMPING_LAWS, DEFAULT_ALLOWABLE_STRAIN, OMEGA_N_CHOICES, Layer, read_layer_common
 
-__all__ = ["DAMPING_LAWS", "OMEGA_N_CHOICES", "ShearPad", "from_config", "shear_modulus"]
+__all__ = ["DAMPING_LAWS", "OMEGA_N_CHOICES", "ShearPad", "from_config", "shear_modulus", "stiffness_array"]
 
 
 def shear_modulus(E: float, nu: float) -> float:
     """G = E / (2 (1 + nu)) (eq. 6)."""
     return E / (2.0 * (1.0 + nu))
+
+
+def stiffness_array(E, nu, eta, thickness, area) -> np.ndarray:
+    """Complex (k*_x, k*_y) = G (1 + i eta) A / t of N shear pads on constant materials: (N, 2) in N/m.
+
+    The array form of eq. (6) for sweeps (:mod:`rbh.study.variants`); every
+    argument is an array (N,) or a float, SI units.  It evaluates what
+    :class:`ShearPad` does for one pad (E* = E (1 + i eta), G* = E* / (2 (1 + nu)),
+    k* = G* A / t).
+    """
+    Ec = np.asarray(E, dtype=float) * (1 + 1j * np.asarray(eta, dtype=float))
+    G = Ec / (2.0 * (1.0 + np.asarray(nu, dtype=float)))
+    k = G * (np.asarray(area, dtype=float) / np.asarray(thickness, dtype=float))
+    return np.stack([k, k], axis=-1)
 
 
 @dataclass(frozen=True)

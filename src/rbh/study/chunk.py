@@ -1,0 +1,289 @@
+"""One chunk of a sweep: designs start..stop-1 of a plan evaluated as stacked arrays.
+
+The same function runs serially and on dask workers (its arguments are
+plain data).  Variants whose varied keys are vectorised
+(:mod:`rbh.study.variants`) are built as stacked M, C, K at once; the others
+one by one from the configuration.  Constant real systems go through the
+batched kernel (:mod:`rbh.analysis.batch`); frequency-dependent or
+hysteretic ones through the batched per-mode iteration or the one-design
+analyses.
+"""
+
+from __future__ import annotations
+
+import re
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from .plan import SweepPlan
+
+__all__ = ["evaluate_chunk"]
+
+def evaluate_chunk(p: SweepPlan, start: int, stop: int) -> dict[str, np.ndarray]:
+    """Evaluate designs ``start .. stop - 1`` of a plan: arrays with the design axis first.
+
+    The same function runs serially and on dask workers; its arguments are
+    plain data.
+    """
+    from .variants import builder_for, design_values
+
+    N = stop - start
+    out = _allocate(p, N)
+    with warnings.catch_warnings(record=True) as caught:
+        # one design's warning repeated for thousands is noise: summarised once below
+        warnings.simplefilter("always")
+        arrays = builder_for(p)
+        if arrays is not None and "static" in p.outputs and not arrays.covers(p.link_checks):
+            arrays = None  # a link check the array laws do not evaluate: design by design
+        if arrays is not None:
+            M, C, K = arrays.matrices(design_values(p, start, stop), lambda j: p.design_overrides(start + j))
+            _kernel(p, M, C, K, np.arange(N), out)
+            if "static" in p.outputs:
+                _static_arrays(p, arrays, K, out)
+        else:
+            _one_by_one(p, start, stop, out)
+    _summarise_warnings(caught, N, start)
+    return out
+
+
+def _allocate(p: SweepPlan, N: int) -> dict[str, np.ndarray]:
+    out: dict[str, np.ndarray] = {}
+    n, nf, npair = p.n_dofs, p.f_hz.size, len(p.pairs)
+    if "modes" in p.outputs:
+        for k in ("f_n_hz", "f_d_hz", "zeta"):
+            out[k] = np.full((N, n), np.nan)
+    if "peaks" in p.outputs:
+        out["peak_f_hz"] = np.full((N, npair, p.max_peaks), np.nan)
+        out["peak_amplitude"] = np.full((N, npair, p.max_peaks), np.nan)
+        out["n_peaks"] = np.zeros((N, npair), dtype=np.int64)
+    if "frf" in p.outputs:
+        out["frf"] = np.zeros((N, npair, nf), dtype=complex)
+    return out
+
+
+def _kernel(p: SweepPlan, M, C, K, idx, out: dict) -> None:
+    """Modes, FRFs and peaks of the constant real designs ``idx`` of the chunk (stacked M, C, K)."""
+    from ..analysis import batch
+
+    want_modes, want_peaks, want_frf = "modes" in p.outputs, "peaks" in p.outputs, "frf" in p.outputs
+    if not (idx.size and (want_modes or want_peaks or want_frf)):
+        return
+    if want_modes:
+        m = batch.modes(M, C, K)  # closed-form poles of the 2-DOF blocks: no eigenvectors needed
+        for k in ("f_n_hz", "f_d_hz", "zeta"):
+            out[k][idx] = m[k]
+    if want_peaks or want_frf:
+        cache: dict = {}  # one decomposition per group of coupled DOFs, shared by the pairs
+        omega = 2 * np.pi * p.f_hz
+        for j, (o, i) in enumerate(p.pairs):
+            oi, ii = p.dofs.index(o), p.dofs.index(i)
+            exp = batch.expansion(M, C, K, [ii], [oi], cache=cache)
+            H = exp(omega)
+            if want_frf:
+                out["frf"][idx, j] = H[:, :, 0, 0]
+            if want_peaks:
+                pk = batch.peaks(exp, p.f_hz, H, p.max_peaks)
+                out["peak_f_hz"][idx, j] = pk["f_hz"][:, 0, 0]
+                out["peak_amplitude"][idx, j] = pk["amplitude"][:, 0, 0]
+                out["n_peaks"][idx, j] = pk["n_peaks"][:, 0, 0]
+
+
+def _one_by_one(p: SweepPlan, start: int, stop: int, out: dict) -> None:
+    """Variants built one at a time from the configuration (keys :mod:`rbh.study.variants` does not vectorise)."""
+    from ..checks import check_system, constant_systems_ok
+    from ..config import VariantBuilder
+
+    systems = []
+    build = _variant_builder(p)
+    # a VariantBuilder's variants are checked together below (the same rules as each system's own check)
+    batched_check = isinstance(build, VariantBuilder)
+    for d in range(start, stop):
+        machine, system = build(p.design_overrides(d), check=False) if batched_check else build(p.design_overrides(d))
+        if system.dofs != p.dofs:
+            raise InputError("vary", dict(p.design_overrides(d)), f"variants with the DOFs {', '.join(p.dofs)}")
+        if batched_check and not system.is_constant:
+            check_system(system, machine)
+        systems.append(system)
+    if batched_check:
+        const = [j for j, s in enumerate(systems) if s.is_constant]
+        if const:
+            M, C, K = (np.stack([systems[j].constant_matrices()[k] for j in const]) for k in range(3))
+            for j in np.flatnonzero(~constant_systems_ok(M, C, K)):
+                build(p.design_overrides(start + const[j]))  # raises the InputError naming the field
+    fast = np.array(
+        [
+            s.is_constant
+            and not np.iscomplexobj(s.constant_matrices()[2])
+            and not np.iscomplexobj(s.constant_matrices()[1])
+            for s in systems
+        ]
+    )
+    idx = np.flatnonzero(fast)
+    if idx.size:
+        M, C, K = (np.stack([systems[d].constant_matrices()[j] for d in idx]) for j in range(3))
+        _kernel(p, M, C, K, idx, out)
+    slow = np.flatnonzero(~fast)
+    iterated = np.zeros(len(systems), dtype=bool)
+    if "modes" in p.outputs and slow.size:
+        iterated[slow] = _iterated_modes(p, [systems[d] for d in slow], slow, out)
+    for d in slow:
+        _slow_design(p, systems[d], d, out, modes=not iterated[d])
+    if "static" in p.outputs:
+        _static(p, systems, out)
+
+
+def _static_arrays(p: SweepPlan, arrays, K, out: dict) -> None:
+    """Static deflection and the link checks of vectorised variants (linear links: one batched solve)."""
+    from ..analysis import batch
+
+    s = arrays.system
+    q = batch.static_deflection(K, s.static_force())
+    out["static_displacement_m"] = q
+    deflection = {}
+    for link in s.links:
+        sa, sb = s._node_slice(link.a), s._node_slice(link.b)
+        d = np.zeros((K.shape[0], 2))
+        if sa is not None:
+            d += q[:, sa]
+        if sb is not None:
+            d -= q[:, sb]
+        deflection[link.name] = d
+    checks = arrays.link_checks(deflection)
+    for name, key in p.link_checks:
+        out[f"static:{name}:{key}"] = checks[(name, key)]
+    for name in dict.fromkeys(n for n, _ in p.link_checks):
+        out[f"static:{name}:deflection_m"] = np.hypot(deflection[name][:, 0], deflection[name][:, 1])
+
+
+def _variant_builder(p: SweepPlan):
+    """The function (overrides) -> (machine, system) of this plan's variants.
+
+    When every varied key lies in one component section (``masses.*``,
+    ``bearing.*``, ``support.*``), a :class:`rbh.config.VariantBuilder`
+    validates the base once and re-reads only that section per variant (the
+    same field rules and system check); otherwise every variant is read
+    from the whole configuration.
+    """
+    from ..config import VariantBuilder
+
+    section = VariantBuilder.section_of(p.keys)
+    if section is None:
+        return p.description.machine_and_system
+    d = p.description
+    return VariantBuilder(d.raw, section, d.source, None if d.base_dir is None else Path(d.base_dir))
+
+
+def _summarise_warnings(caught, N: int, start: int) -> None:
+    by_kind: dict[str, list] = {}
+    for w in caught:
+        text = str(w.message)
+        head = re.sub(r"[-+]?\d+\.?\d*(e[-+]?\d+)?", "#", text)  # the same warning with other numbers
+        by_kind.setdefault(head, []).append((w.category, text))
+    for items in by_kind.values():
+        category, text = items[0]
+        if len(items) == 1:
+            warnings.warn(text, category, stacklevel=3)
+        else:
+            warnings.warn(
+                f"{len(items)} warnings like this one in designs {start}..{start + N - 1}: {text}",
+                category,
+                stacklevel=3,
+            )
+
+
+def _iterated_modes(p: SweepPlan, systems, idx, out: dict) -> np.ndarray:
+    """Modes of frequency-dependent designs by the batched per-mode iteration; True where it converged.
+
+    Designs of one chunk share their DOFs; their coefficients are evaluated
+    design by design (the laws are the components'), all modes at once.
+    """
+    from ..analysis import batch
+
+    M = np.stack([s.M for s in systems])
+
+    def evaluate(omega):
+        K = np.stack([s.K(w) for s, w in zip(systems, omega)])
+        C = np.stack([s.C(w) for s, w in zip(systems, omega)])
+        return K, C
+
+    res = batch.iterated_modes(M, evaluate)
+    ok = res["ok"]
+    for k in ("f_n_hz", "f_d_hz", "zeta"):
+        out[k][idx[ok]] = res[k][ok]
+    return ok
+
+
+def _slow_design(p: SweepPlan, system, d: int, out: dict, modes: bool = True) -> None:
+    """One frequency-dependent or hysteretic design through the one-design analyses."""
+    from ..analysis.frf import frf
+    from ..analysis.modal import modal
+
+    if modes and "modes" in p.outputs:
+        res = modal(system)
+        k = min(len(res.modes), p.n_dofs)
+        out["f_n_hz"][d, :k] = res.f_n_hz[:k]
+        out["f_d_hz"][d, :k] = res.f_d_hz[:k]
+        out["zeta"][d, :k] = res.zeta[:k]
+    for j, (o, i) in enumerate(p.pairs):
+        if "peaks" not in p.outputs and "frf" not in p.outputs:
+            break
+        h = frf(system, i, o, p.f_hz)
+        if "frf" in p.outputs:
+            out["frf"][d, j] = h.H[:, 0, 0]
+        if "peaks" in p.outputs:
+            found = h.peaks()
+            out["n_peaks"][d, j] = len(found)
+            for r, pk in enumerate(found[: p.max_peaks]):
+                out["peak_f_hz"][d, j, r] = pk.f_hz
+                out["peak_amplitude"][d, j, r] = pk.amplitude
+
+
+def _static(p: SweepPlan, systems, out: dict) -> None:
+    """Static deflection of every DOF (batched solve for linear links) and the links' checks."""
+    from ..analysis import batch
+    from ..analysis.static import static, system_link_force
+    from ..system import dof_names
+
+    N = len(systems)
+    q = np.zeros((N, p.n_dofs))
+    linear = np.array([all(link.static_deflection is None for link in s.links) for s in systems])
+    idx = np.flatnonzero(linear)
+    if idx.size:
+        K0 = np.stack([systems[d].K(0.0)[0].real for d in idx])
+        f = np.stack([systems[d].static_force() for d in idx])
+        q[idx] = batch.static_deflection(K0, f)
+    checks = {c: np.full(N, np.nan) for c in p.link_checks}
+    deflection = {name: np.zeros(N) for name in dict.fromkeys(n for n, _ in p.link_checks)}
+    for d, system in enumerate(systems):
+        if linear[d]:
+            disp = dict(zip(system.dofs, q[d]))
+
+            def node_q(node):
+                if node is None or node in system.fixed:
+                    return np.zeros(2)
+                x, y = dof_names(node)
+                return np.array([disp[x], disp[y]])
+
+            states = {}
+            for link in system.links:
+                delta = node_q(link.a) - node_q(link.b)
+                force = system_link_force(link, delta)
+                states[link.name] = (delta, link.report(delta, force) if link.report else {})
+        else:
+            res = static(system)
+            q[d] = [res.displacement[dof] for dof in system.dofs]
+            states = {name: (st.deflection, st.checks) for name, st in res.links.items()}
+        for (name, key), arr in checks.items():
+            if name in states and key in states[name][1]:
+                arr[d] = float(states[name][1][key])
+        for name in deflection:
+            if name in states:
+                deflection[name][d] = float(np.hypot(*states[name][0]))
+    out["static_displacement_m"] = q
+    for (name, key), arr in checks.items():
+        out[f"static:{name}:{key}"] = arr
+    for name, arr in deflection.items():
+        out[f"static:{name}:deflection_m"] = arr

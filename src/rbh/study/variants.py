@@ -1,0 +1,422 @@
+"""Many variants of one machine built at once: component laws over arrays, stacked M, C, K.
+
+Building a variant through the configuration (:func:`rbh.config.machine_and_system`)
+parses, validates and assembles one design at a time (milliseconds each).
+For the fields listed in :data:`VECTOR_FIELDS` this module does the same work
+over arrays of designs:
+
+* one range check per varied field over all designs (the rules of the
+  configuration reader: a positive thickness, a Poisson's ratio in (-1, 0.5),
+  finite values ...); a design that breaks one is rebuilt by the one-design
+  path, which raises its usual one-line :class:`~rbh.errors.InputError`
+  naming the field and the value;
+* the component laws evaluated over arrays: the shear pad's eq. (6)
+  (:func:`rbh.support.shear_pad.stiffness_array`), the viscous damping laws
+  (:func:`rbh.support.layer.viscous_damping_array`), given 2x2 bearing and
+  support coefficients, node masses;
+* the stacked (N, n, n) M, C, K assembled from the links' 2x2 blocks on the
+  base system's DOFs, checked together (:func:`rbh.checks.constant_systems_ok`);
+* the plausibility and validity warnings of the one-design path, once per
+  kind with the number of designs concerned.
+
+Anything else (another layer or bearing model, a material table, a
+temperature, a key that is not in the base configuration, the extended model)
+is not vectorised: :meth:`ArrayBuilder.reason` says why, and the sweep builds
+those variants one at a time.  tests/test_variants.py checks every vectorised
+field against the one-design path to 1e-10 relative.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["ArrayBuilder", "VECTOR_FIELDS"]
+
+# range rules: (low, high, low_open, high_open, what); None = unbounded
+_POSITIVE = (0.0, None, True, False)
+_NONNEGATIVE = (0.0, None, False, False)
+_ANY = (None, None, False, False)
+_NU = (-1.0, 0.5, True, True)  # the inline nu of a layer: 0.5 excluded (config.read_layer_common)
+
+_MATRIX_KEYS = {
+    "k": _POSITIVE,
+    "kx": _POSITIVE,
+    "ky": _POSITIVE,
+    "kxy": _ANY,
+    "kyx": _ANY,
+    "c": _NONNEGATIVE,
+    "cx": _NONNEGATIVE,
+    "cy": _NONNEGATIVE,
+    "cxy": _ANY,
+    "cyx": _ANY,
+}
+
+#: Vectorised fields: (section, component type) -> {key: range rule}.  ``masses`` has no type.
+VECTOR_FIELDS: dict[tuple[str, str | None], dict[str, tuple]] = {
+    ("masses", None): {"m_i": _POSITIVE, "m_o": _POSITIVE},
+    ("support", "shear-pad"): {
+        "thickness": _POSITIVE,
+        "area": _POSITIVE,
+        "E": _POSITIVE,
+        "nu": _NU,
+        "eta": _NONNEGATIVE,
+    },
+    ("support", "explicit"): {**_MATRIX_KEYS, "thickness": _POSITIVE},
+    ("bearing", "linear"): dict(_MATRIX_KEYS),
+}
+
+#: 2x2 entries a matrix key sets.
+_ENTRY = {"": ((0, 0), (1, 1)), "x": ((0, 0),), "y": ((1, 1),), "xy": ((0, 1),), "yx": ((1, 0),)}
+
+
+def _rule_text(rule) -> str:
+    low, high, lo_open, hi_open = rule
+    parts = []
+    if low is not None:
+        parts.append(f"{'>' if lo_open else '>='} {low:g}")
+    if high is not None:
+        parts.append(f"{'<' if hi_open else '<='} {high:g}")
+    return "a finite value" + (" " + " and ".join(parts) if parts else "")
+
+
+def _breaks(values: np.ndarray, rule) -> np.ndarray:
+    low, high, lo_open, hi_open = rule
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(values)
+        if low is not None:
+            bad |= (values <= low) if lo_open else (values < low)
+        if high is not None:
+            bad |= (values >= high) if hi_open else (values > high)
+    return bad
+
+
+class ArrayBuilder:
+    """Stacked (M, C, K) of variants of one machine whose varied keys are all in :data:`VECTOR_FIELDS`.
+
+    Parameters
+    ----------
+    machine : rbh.machine.Machine
+        The validated base (its ``raw`` carries any base overrides).
+    system : rbh.system.System
+        The base's assembled system (its DOFs, links and static load are the variants').
+    keys : sequence of str
+        The varied dotted keys.
+    rebuild : callable
+        ``rebuild(overrides) -> (machine, system)``: the one-design path, used for a design
+        that breaks a rule (it raises the user's error) or that warns (its warnings are shown).
+
+    Use :meth:`reason` first: the builder refuses keys it cannot vectorise.
+    """
+
+    def __init__(self, machine, system, keys: Sequence[str], rebuild: Callable):
+        why = self.reason(machine, keys)
+        if why is not None:
+            raise ValueError(f"not vectorised: {why}")
+        self.machine, self.system, self.keys, self.rebuild = machine, system, tuple(keys), rebuild
+        self._base = self._base_values(machine)
+        self.blocks: dict = {}
+        self.values: dict = {}
+
+    # ------------------------------------------------------------------ which sweeps
+    @staticmethod
+    def reason(machine, keys: Sequence[str]) -> str | None:
+        """None when every key is vectorised for this machine, else why not (one line)."""
+        if machine.dofs != 4:
+            return f"[model] dofs = {machine.dofs!r} (only the 4-DOF model is vectorised)"
+        kinds = _kinds(machine)
+        for key in keys:
+            section, _, name = str(key).partition(".")
+            kind = kinds.get(section, "?")
+            rules = VECTOR_FIELDS.get((section, kind))
+            if rules is None or name not in rules:
+                return f"{key} ({section} {kind!r}: vectorised keys " + _listing(section, kind) + ")"
+            value = _entry(machine.raw, key)
+            if section == "support" and name == "eta" and value is None:
+                continue  # the default loss factor 0: the key may be added
+            if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+                return f"{key} is not a single value in the base configuration"
+        if kinds.get("support") == "shear-pad":
+            s = machine.raw.get("support", {})
+            if any(k in s for k in ("material", "temperature", "bulk_modulus")) or "nu" not in s:
+                return "the layer's material is not inline E, nu, eta"
+            if machine.support.damping_law == "hysteretic":
+                return "support.damping = 'hysteretic' (a complex K: solved design by design)"
+        for section in ("bearing", "support"):
+            comp = getattr(machine, section)
+            for coef in ("stiffness", "damping"):
+                c = getattr(comp, coef, None)
+                if c is not None and not c.is_constant:
+                    return f"{section}.{coef[0]} is tabulated over frequency"
+                if c is not None and np.iscomplexobj(c.constant):
+                    return f"{section}.{coef[0]} is complex"
+        return None
+
+    @staticmethod
+    def _base_values(machine) -> dict[str, float]:
+        """The validated base values (SI) the array laws read where a key is not varied."""
+        out = {"masses.m_i": float(machine.masses["i"]), "masses.m_o": float(machine.masses["o"])}
+        support = machine.support
+        if _kinds(machine).get("support") == "shear-pad":
+            mat = support.material
+            out.update(
+                {
+                    "support.thickness": float(support.thickness),
+                    "support.area": float(support.area),
+                    "support.E": float(mat.E),
+                    "support.nu": float(mat.nu),
+                }
+            )
+        if _kinds(machine).get("support") == "explicit" and support.thickness is not None:
+            out["support.thickness"] = float(support.thickness)
+        return out
+
+    # ------------------------------------------------------------------ the build
+    def matrices(self, values: Mapping[str, np.ndarray], overrides_of: Callable[[int], list]):
+        """(M, C, K), each (N, n, n) real, of the designs whose varied values are ``values`` (SI, (N,)).
+
+        ``overrides_of(j)`` gives design j's overrides (for the one-design path).  Emits the
+        plausibility and validity warnings of the one-design path (one per kind, with a count).
+        """
+        N = len(next(iter(values.values())))
+        vals = {k: np.asarray(values[k], dtype=float) for k in self.keys}
+        for key in self.keys:
+            section, _, name = key.partition(".")
+            rule = VECTOR_FIELDS[(section, _kinds(self.machine).get(section))][name]
+            bad = _breaks(vals[key], rule)
+            if np.any(bad):
+                self._refuse(int(np.flatnonzero(bad)[0]), key, vals[key], rule, overrides_of)
+
+        def get(key):
+            return vals[key] if key in vals else self._base[key]
+
+        m_i, m_o = get("masses.m_i"), get("masses.m_o")
+        blocks = {}
+        for link in self.system.links:
+            blocks[link.name] = (link.stiffness.constant.real, link.damping.constant.real)
+        kinds = _kinds(self.machine)
+        if any(k.startswith("bearing.") for k in self.keys):
+            blocks["bearing"] = self._matrix_blocks("bearing", vals, N)
+        support = self.machine.support
+        if kinds.get("support") == "shear-pad" and any(k.startswith(("support.", "masses.")) for k in self.keys):
+            # the viscous laws tune to the masses (omega_n = sqrt(k / m)): a mass changes C_pu too
+            from ..support.layer import viscous_damping_array
+            from ..support.shear_pad import stiffness_array
+
+            eta = vals.get("support.eta", float(support.material.eta))
+            k0 = stiffness_array(get("support.E"), get("support.nu"), eta, get("support.thickness"), get("support.area"))
+            k0 = np.broadcast_to(k0, (N, 2))
+            c = viscous_damping_array(k0, support.damping_law, support.omega_n, m_i, m_o)
+            blocks["support"] = (_diag(k0.real), _diag(c))
+        elif kinds.get("support") == "explicit" and any(k.startswith("support.") for k in self.keys):
+            blocks["support"] = self._matrix_blocks("support", vals, N)
+        self.blocks, self.values, self.N = blocks, vals, N  # for link_checks of the same designs
+        M, C, K = self._assemble(blocks, {"i": m_i, "o": m_o}, N)
+        from ..checks import constant_systems_ok
+
+        bad = np.flatnonzero(~constant_systems_ok(M, C, K))
+        if bad.size:
+            self.rebuild(overrides_of(int(bad[0])))  # raises the InputError naming the field
+            raise InputError("vary", dict(overrides_of(int(bad[0]))), "a variant with finite, representable matrices")
+        self._warn(vals, N, overrides_of)
+        return M, C, K
+
+    def _matrix_blocks(self, section: str, vals, N: int):
+        base = getattr(self.machine, section)
+        K = np.broadcast_to(base.stiffness.constant.real, (N, 2, 2)).copy()
+        C = np.broadcast_to(base.damping.constant.real, (N, 2, 2)).copy()
+        for key, v in vals.items():
+            sec, _, name = key.partition(".")
+            if sec != section or name not in _MATRIX_KEYS:
+                continue
+            target = K if name[0] == "k" else C
+            for i, j in _ENTRY[name[1:]]:
+                target[:, i, j] = v
+        return K, C
+
+    def _assemble(self, blocks, masses, N: int):
+        s = self.system
+        n = s.n
+        M = np.zeros((N, n, n))
+        for j, dof in enumerate(s.dofs):
+            M[:, j, j] = masses[dof.split("_", 1)[1]]
+        C = np.zeros((N, n, n))
+        K = np.zeros((N, n, n))
+        for link in s.links:
+            sa, sb = s._node_slice(link.a), s._node_slice(link.b)
+            for out, blk in zip((K, C), blocks[link.name]):
+                if sa is not None:
+                    out[:, sa, sa] += blk
+                if sb is not None:
+                    out[:, sb, sb] += blk
+                if sa is not None and sb is not None:
+                    out[:, sa, sb] -= blk
+                    out[:, sb, sa] -= blk
+        return M, C, K
+
+    def _refuse(self, j: int, key: str, values: np.ndarray, rule, overrides_of) -> None:
+        self.rebuild(overrides_of(j))  # the one-design path raises the user's error for this design
+        raise InputError(key, float(values[j]), _rule_text(rule))  # the same rule, should the reader not refuse
+
+    # ------------------------------------------------------------------ static checks
+    def covers(self, link_checks) -> bool:
+        """True when :meth:`link_checks` evaluates every (link, check) of ``link_checks``."""
+        return all(c in self._check_names() for c in link_checks)
+
+    def _check_names(self) -> set:
+        kind = _kinds(self.machine).get("support")
+        if kind == "shear-pad":
+            return {("support", "strain"), ("support", "stress_pa"), ("support", "allowable_strain")}
+        if kind == "explicit" and self.machine.support.thickness is not None:
+            return {("support", "strain")}
+        return set()
+
+    def link_checks(self, deflection: Mapping[str, np.ndarray]) -> dict:
+        """The static checks of the links (:meth:`rbh.support.layer.Layer.static_report`) over the designs of the
+        last :meth:`matrices` call, from each link's deflection (N, 2) in m; warns (once, with a count) where the
+        design strain exceeds the allowable strain."""
+        kind = _kinds(self.machine).get("support")
+        out = {}
+        if "support" not in deflection:
+            return out
+        d = deflection["support"]
+        mag = np.hypot(d[:, 0], d[:, 1])
+        N = d.shape[0]
+
+        def get(key):
+            return np.broadcast_to(self.values.get(key, self._base.get(key, np.nan)), (N,))
+
+        if kind == "shear-pad":
+            Kb = np.broadcast_to(self.blocks["support"][0], (N, 2, 2))
+            F = np.einsum("nij,nj->ni", Kb, d)
+            strain = mag / get("support.thickness")
+            allowable = float(self.machine.support.allowable_strain)
+            out[("support", "strain")] = strain
+            out[("support", "stress_pa")] = np.hypot(F[:, 0], F[:, 1]) / get("support.area")
+            out[("support", "allowable_strain")] = np.full(N, allowable)
+            over = strain > allowable
+            if np.any(over):
+                j = int(np.flatnonzero(over)[0])
+                count = int(over.sum())
+                warnings.warn(
+                    (f"{count} warnings like this one in {N} designs: " if count > 1 else "")
+                    + f"support ({kind}): static design strain {strain[j]:.4g} exceeds the allowable strain "
+                    f"{allowable:g} (polyurethane creeps under sustained strain and heats under vibration; set "
+                    "support.allowable_strain to change the limit)",
+                    _validity_warning(),
+                    stacklevel=3,
+                )
+        elif kind == "explicit" and self.machine.support.thickness is not None:
+            out[("support", "strain")] = mag / get("support.thickness")
+        return out
+
+    # ------------------------------------------------------------------ warnings
+    def _warn(self, vals, N: int, overrides_of) -> None:
+        """The one-design path's warnings, shown once per kind: its text for the first design, and a count."""
+        from ..plausibility import PLAUSIBLE
+
+        dims = {"thickness": "length", "m_i": "mass", "m_o": "mass", "E": "pressure", "area": "area"}
+        masks = []
+        for key, v in vals.items():
+            name = key.rsplit(".", 1)[-1]
+            rule = PLAUSIBLE.get((name, dims.get(name, "")))
+            if rule is not None and (key.startswith("support.") or key.startswith("masses.")):
+                if key.startswith("support.") and _kinds(self.machine).get("support") == "explicit" and name != "thickness":
+                    continue
+                masks.append(~((rule[0] <= v) & (v <= rule[1])))
+            if key == "support.nu":
+                masks.append(v < 0)  # ConstantMaterial: an auxetic layer warns
+        if _kinds(self.machine).get("support") == "shear-pad" and (
+            "support.thickness" in vals or "support.area" in vals
+        ):
+            t = vals.get("support.thickness", self._base["support.thickness"])
+            a = vals.get("support.area", self._base["support.area"])
+            masks.append(np.broadcast_to(t > np.sqrt(a), (N,)))
+        for mask in masks:
+            mask = np.broadcast_to(mask, (N,))
+            count = int(np.count_nonzero(mask))
+            if not count:
+                continue
+            j = int(np.flatnonzero(mask)[0])
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                self.rebuild(overrides_of(j))
+            for w in caught:
+                text = str(w.message)
+                if count > 1:
+                    text = f"{count} warnings like this one in {N} designs: {text}"
+                warnings.warn(text, w.category, stacklevel=3)
+
+
+def _validity_warning():
+    from ..errors import ValidityWarning
+
+    return ValidityWarning
+
+
+def _kinds(machine) -> dict[str, str | None]:
+    raw = machine.raw
+    return {
+        "masses": None,
+        "support": str(raw.get("support", {}).get("type", "shear-pad")),
+        "bearing": str(raw.get("bearing", {}).get("model", "linear")),
+    }
+
+
+def _listing(section: str, kind) -> str:
+    rules = VECTOR_FIELDS.get((section, kind))
+    return ", ".join(rules) if rules else "none"
+
+
+def _entry(raw: Mapping[str, Any], key: str):
+    node: Any = raw
+    for part in key.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            return None
+        node = node[part]
+    if isinstance(node, str):
+        from ..units import quantity
+
+        try:
+            return float(quantity(node, key).to_base_units().magnitude)
+        except Exception:  # noqa: BLE001 - not a plain quantity: the caller treats it as not vectorisable
+            return None
+    return node
+
+
+def _diag(k: np.ndarray) -> np.ndarray:
+    """(N, 2) -> (N, 2, 2) diagonal."""
+    out = np.zeros(k.shape[:-1] + (2, 2))
+    out[..., 0, 0], out[..., 1, 1] = k[..., 0], k[..., 1]
+    return out
+
+
+def builder_for(plan) -> "ArrayBuilder | None":
+    """The array builder of a sweep plan, or None when its varied keys are not all vectorised."""
+    from ..config import machine_and_system
+
+    d = plan.description
+    base_dir = None if d.base_dir is None else Path(d.base_dir)
+    machine, system = d.machine_and_system()
+    if ArrayBuilder.reason(machine, plan.keys) is not None:
+        return None
+
+    def rebuild(overrides):
+        return machine_and_system(d.raw, overrides, d.source, base_dir)
+
+    return ArrayBuilder(machine, system, plan.keys, rebuild)
+
+
+def design_values(plan, start: int, stop: int) -> dict[str, np.ndarray]:
+    """SI values (stop - start,) of every varied key for designs start..stop-1 (row-major grid)."""
+    idx = np.arange(start, stop)
+    if plan.mode == "grid":
+        sub = np.unravel_index(idx, plan.shape)
+        return {k: np.asarray(c, dtype=float)[s] for k, c, s in zip(plan.keys, plan.coords, sub)}
+    return {k: np.asarray(c, dtype=float)[idx] for k, c in zip(plan.keys, plan.coords)}
+
