@@ -28,7 +28,17 @@ import numpy as np
 from ..errors import InputError
 from ..system import coupled_groups
 
-__all__ = ["Expansion", "block_poles", "direct_receptance", "expansion", "modes", "peaks", "static_deflection", "state_matrices"]
+__all__ = [
+    "Expansion",
+    "block_poles",
+    "direct_receptance",
+    "expansion",
+    "modes",
+    "peaks",
+    "receptance_squared",
+    "static_deflection",
+    "state_matrices",
+]
 
 #: Relative agreement of the modal expansion with the direct solve at the check frequencies.
 SELF_CHECK_RTOL = 1e-9
@@ -502,7 +512,75 @@ def _direct_per_design(M, C, K, omega, in_idx, out_idx) -> np.ndarray:
     return X[:, :, out_idx, :]
 
 
-def peaks(exp: Expansion, f_hz: np.ndarray, H: np.ndarray, max_peaks: int, iterations: int = 60) -> dict:
+#: Designs per block of the closed-form |H|^2 (temporaries of rows x frequencies stay in cache).
+MAG_ROWS = 16
+
+
+def receptance_squared(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray | None:
+    """|H_out,in(omega)|^2 of N designs by the closed-form inverse of the input's 2x2 (or 1x1) block: (N, nf).
+
+    H = adj(D)_oi / det D with D(s) = M s^2 + C s + K of the DOFs coupled to
+    the input (:func:`blocks`); at s = i omega both are real polynomials in
+    omega^2 split into real and imaginary parts, so that |H|^2 costs a few real
+    operations per point, without a decomposition.  This is the direct solve
+    of :func:`direct_receptance`, exact; it returns None when the input's
+    block has more than 2 DOFs or the matrices are complex (use
+    :class:`Expansion`).
+    """
+    M, C, K = _stack(M, C, K)
+    if np.iscomplexobj(K) or np.iscomplexobj(C):
+        return None
+    group = next(b for b in blocks(M, C, K) if in_idx in b)
+    N = M.shape[0]
+    omega = np.asarray(omega, dtype=float)
+    if out_idx not in group:
+        return np.zeros((N, omega.size))
+    if len(group) > 2:
+        return None
+    ix = np.ix_(range(N), group, group)
+    Mb, Cb, Kb = M[ix], C[ix], K[ix]
+    det = _char_poly(Mb, Cb, Kb)  # highest power first
+    if len(group) == 1:
+        num = np.stack([np.zeros(N), np.zeros(N), np.ones(N)], axis=1)
+    else:
+        i, o = group.index(in_idx), group.index(out_idx)
+        sign = 1.0 if i == o else -1.0
+        j, k = (1 - i, 1 - i) if i == o else (o, i)
+        num = sign * np.stack([Mb[:, j, k], Cb[:, j, k], Kb[:, j, k]], axis=1)
+    # at s = i w: det = (c0 w^4 - c2 w^2 + c4) + i w (c3 - c1 w^2), num = (n2 s^2 + n1 s + n0) likewise
+    if det.shape[1] == 3:  # a 1-DOF block: a quadratic, padded to the quartic's form
+        det = np.concatenate([np.zeros((N, 2)), det], axis=1)
+    w = omega[None, :]
+    w2 = w * w
+    w4 = w2 * w2
+    out = np.empty((N, omega.size))
+    for a in range(0, N, MAG_ROWS):
+        r = slice(a, min(N, a + MAG_ROWS))
+        c0, c1, c2, c3, c4 = (det[r, p, None] for p in range(5))
+        n2, n1, n0 = (num[r, p, None] for p in range(3))
+        dr = c0 * w4
+        dr -= c2 * w2
+        dr += c4
+        di = c1 * w2
+        np.subtract(c3, di, out=di)
+        di *= w
+        nr = n2 * w2
+        np.subtract(n0, nr, out=nr)
+        ni = n1 * w
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            nr *= nr
+            ni *= ni
+            nr += ni
+            dr *= dr
+            di *= di
+            dr += di
+            np.divide(nr, dr, out=out[r])
+    return out
+
+
+def peaks(
+    exp: Expansion, f_hz: np.ndarray, H: np.ndarray | None, max_peaks: int, iterations: int = 60, squared=None
+) -> dict:
     """Resonance peaks of |H| per design and DOF pair, refined below the grid step.
 
     Parameters
@@ -510,14 +588,18 @@ def peaks(exp: Expansion, f_hz: np.ndarray, H: np.ndarray, max_peaks: int, itera
     exp : Expansion
         The poles and residues behind ``H``.
     f_hz : ndarray (nf,)
-    H : ndarray (N, nf, nout, nin)
-        ``exp`` evaluated on ``f_hz``.
+    H : ndarray (N, nf, nout, nin) or None
+        ``exp`` evaluated on ``f_hz`` (None: give ``squared``).
     max_peaks : int
         Room for peaks per pair (extra peaks beyond it are dropped, the
         lowest frequencies kept); missing ones are NaN.
     iterations : int
-        Bisection steps on the sign of d|H|^2/df (each halves the bracket
-        of two grid steps).
+        Most steps of the bracketed search for the zero of d|H|^2/domega
+        (regula falsi with the Illinois modification: superlinear, and the
+        bracket of two grid steps is never left).
+    squared : ndarray (N, nf), optional
+        Instead of ``H``: |H|^2 on the grid of one output/input pair (e.g.
+        :func:`receptance_squared`); the peaks are those of |H|.
 
     Returns
     -------
@@ -528,15 +610,21 @@ def peaks(exp: Expansion, f_hz: np.ndarray, H: np.ndarray, max_peaks: int, itera
         neighbour; it is refined inside its two neighbours, and the grid
         value is kept if the refinement does not exceed it.
     """
-    N, nf, nout, nin = H.shape
-    # one row per (design, output, input), frequency contiguous: the comparisons and nonzero run on 2-D data
-    mag = np.abs(H.transpose(0, 2, 3, 1)).reshape(N * nout * nin, nf)
+    if H is None:
+        N, nf = squared.shape
+        nout = nin = 1
+        mag = squared  # |H|^2: the same maxima as |H|; square roots only where a peak is kept
+    else:
+        N, nf, nout, nin = H.shape
+        # one row per (design, output, input), frequency contiguous: the comparisons and nonzero run on 2-D data
+        mag = np.abs(H.transpose(0, 2, 3, 1)).reshape(N * nout * nin, nf)
     interior = (mag[:, 1:-1] > mag[:, :-2]) & (mag[:, 1:-1] >= mag[:, 2:])  # (N nout nin, nf-2)
     f_out = np.full((N, nout, nin, max_peaks), np.nan)
     a_out = np.full((N, nout, nin, max_peaks), np.nan)
-    count = interior.sum(axis=1).reshape(N, nout, nin)
-    # one flat list of (design, grid index, pair) candidates, refined all together
-    row, k_idx = np.nonzero(interior)
+    # one flat list of (design, grid index, pair) candidates, refined all together (flat indices: one pass over
+    # the few True entries instead of a 2-D nonzero and a row sum)
+    row, k_idx = np.divmod(np.flatnonzero(interior), nf - 2)
+    count = np.bincount(row, minlength=N * nout * nin).reshape(N, nout, nin)
     d_idx, o_idx, i_idx = np.unravel_index(row, (N, nout, nin))
     k_idx = k_idx + 1
     rank = np.zeros(d_idx.size, dtype=int)
@@ -563,15 +651,35 @@ def peaks(exp: Expansion, f_hz: np.ndarray, H: np.ndarray, max_peaks: int, itera
             dh = np.sum(-1j * Rp * g * g, axis=1)
             return h, dh
 
-        for _ in range(iterations):
-            mid = 0.5 * (lo + hi)
-            h, dh = h_dh(mid)
-            rising = (np.conj(h) * dh).real > 0  # d|H|^2/dw = 2 Re(conj(H) dH/dw)
-            lo = np.where(rising, mid, lo)
-            hi = np.where(rising, hi, mid)
+        def slope(w):
+            h, dh = h_dh(w)
+            return (np.conj(h) * dh).real  # d|H|^2/dw / 2
+
+        g_lo, g_hi = slope(lo), slope(hi)
+        # a zero of the slope inside the bracket (rising at lo, falling at hi); where the grid point itself is the
+        # top (no sign change) the search ends at a bracket end and the grid value is kept below
         w_best = 0.5 * (lo + hi)
+        side = np.zeros(lo.size, dtype=int)
+        frozen = np.zeros(lo.size, dtype=bool)  # converged candidates stop moving: a result is its own, not its chunk's
+        for _ in range(iterations):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                x = hi - g_hi * (hi - lo) / (g_hi - g_lo)
+            x = np.where(np.isfinite(x) & (x > lo) & (x < hi), x, 0.5 * (lo + hi))
+            x = np.where(frozen, w_best, x)
+            gx = slope(x)
+            rising = gx > 0
+            # Illinois: halve the stale end's slope when the same end is kept twice (superlinear, bracketed)
+            g_hi = np.where(rising & (side == 1), 0.5 * g_hi, g_hi)
+            g_lo = np.where(~rising & (side == -1), 0.5 * g_lo, g_lo)
+            lo, g_lo = np.where(rising, x, lo), np.where(rising, gx, g_lo)
+            hi, g_hi = np.where(rising, hi, x), np.where(rising, g_hi, gx)
+            side = np.where(rising, 1, -1)
+            frozen |= (np.abs(x - w_best) <= 4 * np.finfo(float).eps * x) | (gx == 0)
+            w_best = x
+            if np.all(frozen):
+                break
         a_best = np.abs(h_dh(w_best)[0])
-        grid_a = mag[row[keep], k_idx]
+        grid_a = mag[row[keep], k_idx] if H is not None else np.sqrt(mag[row[keep], k_idx])
         better = a_best >= grid_a
         f_val = np.where(better, w_best / (2 * np.pi), f_hz[k_idx])
         a_val = np.where(better, a_best, grid_a)

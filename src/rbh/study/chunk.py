@@ -81,11 +81,13 @@ def _kernel(p: SweepPlan, M, C, K, idx, out: dict) -> None:
         for j, (o, i) in enumerate(p.pairs):
             oi, ii = p.dofs.index(o), p.dofs.index(i)
             exp = batch.expansion(M, C, K, [ii], [oi], cache=cache)
-            H = exp(omega)
+            squared = None if want_frf else batch.receptance_squared(M, C, K, omega, ii, oi)
+            H = exp(omega) if squared is None else None
             if want_frf:
                 out["frf"][idx, j] = H[:, :, 0, 0]
             if want_peaks:
-                pk = batch.peaks(exp, p.f_hz, H, p.max_peaks)
+                # peaks alone: |H|^2 on the grid in closed form (no complex FRF), refined from the poles
+                pk = batch.peaks(exp, p.f_hz, H, p.max_peaks, squared=squared)
                 out["peak_f_hz"][idx, j] = pk["f_hz"][:, 0, 0]
                 out["peak_amplitude"][idx, j] = pk["amplitude"][:, 0, 0]
                 out["n_peaks"][idx, j] = pk["n_peaks"][:, 0, 0]
