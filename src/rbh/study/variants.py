@@ -130,6 +130,10 @@ class ArrayBuilder:
         if machine.dofs != 4:
             return f"[model] dofs = {machine.dofs!r} (only the 4-DOF model is vectorised)"
         kinds = _kinds(machine)
+        if kinds["bearing"] != "linear":
+            return f"bearing.model = {kinds['bearing']!r} (K_b from its own law: built design by design)"
+        if kinds["support"] not in ("shear-pad", "explicit", "rigid"):
+            return f"support.type = {kinds['support']!r} (its law is evaluated design by design)"
         for key in keys:
             section, _, name = str(key).partition(".")
             kind = kinds.get(section, "?")
@@ -147,11 +151,15 @@ class ArrayBuilder:
                 return "the layer's material is not inline E, nu, eta"
             if machine.support.damping_law == "hysteretic":
                 return "support.damping = 'hysteretic' (a complex K: solved design by design)"
+        from ..system import Coefficient2x2
+
         for section in ("bearing", "support"):
             comp = getattr(machine, section)
             for coef in ("stiffness", "damping"):
                 c = getattr(comp, coef, None)
-                if c is not None and not c.is_constant:
+                if not isinstance(c, Coefficient2x2):
+                    continue
+                if not c.is_constant:
                     return f"{section}.{coef[0]} is tabulated over frequency"
                 if c is not None and np.iscomplexobj(c.constant):
                     return f"{section}.{coef[0]} is complex"
