@@ -257,3 +257,17 @@ def test_receptance_squared_is_the_direct_solve():
             assert not sq.any()
             continue
         assert np.max(np.abs(sq - ref) / ref.max(axis=1, keepdims=True)) < 1e-10
+
+
+def test_receptance_block_is_the_direct_solve():
+    rng = np.random.default_rng(4)
+    M, C, K = _random_blocks(rng, 20)
+    w = 2 * np.pi * np.linspace(0, 300, 500)
+    for i, o in ((0, 1), (1, 0), (0, 0), (1, 1)):
+        H = batch.receptance_block(M, C, K, w, i, o)
+        ref = batch.direct_receptance(M, C, K, w, [i], [o])[:, :, 0, 0]
+        assert np.max(np.abs(H - ref) / np.abs(ref).max(axis=1, keepdims=True)) < 1e-10
+    M1, C1, K1 = _random_blocks(rng, 20, n=1)
+    H = batch.receptance_block(M1, C1, K1, w, 0, 0)
+    ref = 1.0 / (K1[:, 0, 0, None] + 1j * w * C1[:, 0, 0, None] - w**2 * M1[:, 0, 0, None])
+    assert np.max(np.abs(H - ref) / np.abs(ref).max(axis=1, keepdims=True)) < 1e-12

@@ -35,6 +35,7 @@ __all__ = [
     "expansion",
     "modes",
     "peaks",
+    "receptance_block",
     "receptance_squared",
     "static_deflection",
     "state_matrices",
@@ -516,6 +517,15 @@ def _direct_per_design(M, C, K, omega, in_idx, out_idx) -> np.ndarray:
 MAG_ROWS = 16
 
 
+def receptance_block(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray | None:
+    """H_out,in(omega) of N designs by the closed-form inverse of the input's 2x2 (or 1x1) block: (N, nf) complex.
+
+    The complex form of :func:`receptance_squared` (same method, same
+    conditions; None where it does not apply).
+    """
+    return _block_inverse(M, C, K, omega, in_idx, out_idx, squared=False)
+
+
 def receptance_squared(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray | None:
     """|H_out,in(omega)|^2 of N designs by the closed-form inverse of the input's 2x2 (or 1x1) block: (N, nf).
 
@@ -527,6 +537,10 @@ def receptance_squared(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray 
     block has more than 2 DOFs or the matrices are complex (use
     :class:`Expansion`).
     """
+    return _block_inverse(M, C, K, omega, in_idx, out_idx, squared=True)
+
+
+def _block_inverse(M, C, K, omega, in_idx, out_idx, squared):
     M, C, K = _stack(M, C, K)
     if np.iscomplexobj(K) or np.iscomplexobj(C):
         return None
@@ -534,7 +548,7 @@ def receptance_squared(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray 
     N = M.shape[0]
     omega = np.asarray(omega, dtype=float)
     if out_idx not in group:
-        return np.zeros((N, omega.size))
+        return np.zeros((N, omega.size), dtype=float if squared else complex)
     if len(group) > 2:
         return None
     ix = np.ix_(range(N), group, group)
@@ -553,7 +567,7 @@ def receptance_squared(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray 
     w = omega[None, :]
     w2 = w * w
     w4 = w2 * w2
-    out = np.empty((N, omega.size))
+    out = np.empty((N, omega.size), dtype=float if squared else complex)
     for a in range(0, N, MAG_ROWS):
         r = slice(a, min(N, a + MAG_ROWS))
         c0, c1, c2, c3, c4 = (det[r, p, None] for p in range(5))
@@ -567,6 +581,13 @@ def receptance_squared(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray 
         nr = n2 * w2
         np.subtract(n0, nr, out=nr)
         ni = n1 * w
+        if not squared:
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                den = dr * dr + di * di
+                o = out[r]
+                o.real = (nr * dr + ni * di) / den  # (nr + i ni) (dr - i di) / |d|^2
+                o.imag = (ni * dr - nr * di) / den
+            continue
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             nr *= nr
             ni *= ni

@@ -80,13 +80,22 @@ def _kernel(p: SweepPlan, M, C, K, idx, out: dict) -> None:
         omega = 2 * np.pi * p.f_hz
         for j, (o, i) in enumerate(p.pairs):
             oi, ii = p.dofs.index(o), p.dofs.index(i)
-            exp = batch.expansion(M, C, K, [ii], [oi], cache=cache)
-            squared = None if want_frf else batch.receptance_squared(M, C, K, omega, ii, oi)
-            H = exp(omega) if squared is None else None
+            # on the grid: the closed-form inverse of the input's 2x2 block (a direct solve) where it applies,
+            # |H|^2 alone when only peaks are wanted; else the modal expansion
+            H = squared = None
+            if want_frf:
+                Hb = batch.receptance_block(M, C, K, omega, ii, oi)
+                H = Hb[:, :, None, None] if Hb is not None else None
+            elif want_peaks:
+                squared = batch.receptance_squared(M, C, K, omega, ii, oi)
+            exp = None
+            if want_peaks or (want_frf and H is None):
+                exp = batch.expansion(M, C, K, [ii], [oi], cache=cache)  # the poles and residues refine the peaks
+            if H is None and squared is None:
+                H = exp(omega)
             if want_frf:
                 out["frf"][idx, j] = H[:, :, 0, 0]
             if want_peaks:
-                # peaks alone: |H|^2 on the grid in closed form (no complex FRF), refined from the poles
                 pk = batch.peaks(exp, p.f_hz, H, p.max_peaks, squared=squared)
                 out["peak_f_hz"][idx, j] = pk["f_hz"][:, 0, 0]
                 out["peak_amplitude"][idx, j] = pk["amplitude"][:, 0, 0]
