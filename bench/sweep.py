@@ -2,19 +2,21 @@
 
 Measures, in one process (paper model, FRF y_o / y_i, 2 000 points):
 
-* loop: ``rbh.modal`` + ``rbh.frf`` per variant on freshly built systems
-  (the build itself excluded), and the same with the build
+* loop: ``rbh.modal`` + ``rbh.frf`` (+ peaks) per variant on freshly built
+  systems (the build itself excluded), and the same with the build
   (``machine.derive(...).system()``) included;
 * kernel: :mod:`rbh.analysis.batch` on stacked (N, 4, 4) matrices: modes
-  alone, modes + 2 000-point FRF, and peaks of the FRF;
-* end to end: :func:`rbh.study.sweep.sweep` (build + kernel), serial;
-* with ``--dask``: the same end-to-end sweep on a LocalCluster of 1 and 2
-  worker processes.
+  alone, modes + 2 000-point FRF, and modes + refined FRF peaks;
+* end to end: :func:`rbh.study.sweep.sweep` (build + kernel), serial, with the
+  variants built over arrays (:mod:`rbh.study.variants`) and, for
+  comparison, one at a time from the configuration;
+* 1e6 variants x peaks: the end-to-end sweep run on ``--scaled`` variants
+  (``--million``: on 1e6) with its peak RSS;
+* with ``--dask``: the end-to-end sweep on a LocalCluster of 1 and 2 workers.
 
-The 1e6-variant target is run at a scaled size and extrapolated linearly
-(stated in the output).  Prints a table; figures go to docs/benchmarks.md.
+Prints a table; figures go to docs/benchmarks.md.
 
-    python bench/sweep.py [--variants 10000] [--dask]
+    python bench/sweep.py [--variants 10000] [--scaled 200000 | --million] [--dask]
 """
 
 from __future__ import annotations
@@ -51,14 +53,18 @@ def stacked(n_variants: int, distinct: int = 200):
 
 
 def kernel_modes_frf(M, C, K, peaks: bool):
-    cache = {}
-    m = batch.modes(M, C, K, cache)
+    """Modes, then the y_o/y_i receptance (or its refined peaks) per chunk of designs, as a sweep runs them."""
+    m = batch.modes(M, C, K)
     out = [m["f_n_hz"]]
-    for a in range(0, M.shape[0], 2000):  # chunks of designs, as the sweep runs them
+    w = 2 * np.pi * F_HZ
+    for a in range(0, M.shape[0], 2000):
         sl = slice(a, a + 2000)
-        exp = batch.expansion(M[sl], C[sl], K[sl], [1], [3])
-        H = exp(2 * np.pi * F_HZ)
-        out.append(batch.peaks(exp, F_HZ, H, 4)["amplitude"] if peaks else H)
+        if peaks:
+            sq = batch.receptance_squared(M[sl], C[sl], K[sl], w, 1, 3)
+            exp = batch.expansion(M[sl], C[sl], K[sl], [1], [3])
+            out.append(batch.peaks(exp, F_HZ, None, 4, squared=sq)["amplitude"])
+        else:
+            out.append(batch.receptance_block(M[sl], C[sl], K[sl], w, 1, 3))
     return out
 
 
@@ -66,8 +72,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--variants", type=int, default=10_000)
     ap.add_argument("--loop", type=int, default=100, help="variants timed in the one-design loop")
-    ap.add_argument("--end-to-end", type=int, default=400, help="variants of the end-to-end sweep")
-    ap.add_argument("--scaled", type=int, default=50_000, help="variants run for the 1e6 extrapolation")
+    ap.add_argument("--end-to-end", type=int, default=400, help="variants of the one-at-a-time sweep and of dask")
+    ap.add_argument("--scaled", type=int, default=200_000, help="variants run for the 1e6 extrapolation")
+    ap.add_argument("--million", action="store_true", help="run the 1e6-variant sweep itself (minutes)")
     ap.add_argument("--dask", action="store_true")
     args = ap.parse_args(argv)
     N = args.variants
@@ -128,25 +135,31 @@ def main(argv=None):
     t_peaks, _, _ = best_of(lambda: kernel_modes_frf(M, C, K, peaks=True), 2)
     t_modes, t_frf, t_peaks = t_modes / N, t_frf / N, t_peaks / N
 
-    vary = {"support.thickness": np.linspace(1.5e-3, 4e-3, args.end_to_end)}
-    t_e2e, _, _ = best_of(lambda: sweep(base, vary, outputs=["modes", "peaks"], progress=False), 2)
-    t_e2e /= args.end_to_end
-    # the same sweep with every variant read from the whole configuration (the path before VariantBuilder)
-    from rbh.study import sweep as sweep_module
+    vary = {"support.thickness": np.linspace(1.5e-3, 4e-3, N)}
 
-    fast_builder = sweep_module._variant_builder
-    sweep_module._variant_builder = lambda p: p.description.machine_and_system
+    def e2e(outputs, v=vary):
+        return best_of(lambda: sweep(base, v, outputs=outputs, progress=False), 2)[0] / v["support.thickness"].size
+
+    t_e2e_modes = e2e(["modes"])
+    t_e2e_frf = e2e(["modes", "frf"])
+    t_e2e = e2e(["modes", "peaks"])
+    # the same sweep with every variant built one at a time from the configuration (the path before
+    # rbh.study.variants: VariantBuilder, one section re-read per design)
+    from rbh.study import variants
+
+    array_builder = variants.builder_for
+    variants.builder_for = lambda p: None
     try:
-        t_e2e_full, _, _ = best_of(lambda: sweep(base, vary, outputs=["modes", "peaks"], progress=False), 2)
+        small = {"support.thickness": np.linspace(1.5e-3, 4e-3, args.end_to_end)}
+        t_e2e_one = e2e(["modes", "peaks"], small)
     finally:
-        sweep_module._variant_builder = fast_builder
-    t_e2e_full /= args.end_to_end
+        variants.builder_for = array_builder
 
-    Ms, Cs, Ks = stacked(args.scaled)
+    n_big = 1_000_000 if args.million else args.scaled
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     t0 = time.perf_counter()
-    kernel_modes_frf(Ms, Cs, Ks, peaks=True)
-    t_scaled = (time.perf_counter() - t0) / args.scaled
+    sweep(base, {"support.thickness": np.linspace(1.5e-3, 4e-3, n_big)}, outputs=["peaks"], progress=args.million)
+    t_big = time.perf_counter() - t0
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB -> GiB
 
     rows = [
@@ -155,22 +168,24 @@ def main(argv=None):
         (f"kernel: modes alone, {N} variants", t_modes, t_loop / t_modes),
         (f"kernel: modes + 2000-point FRF, {N} variants", t_frf, t_loop / t_frf),
         (f"kernel: modes + FRF peaks (refined), {N} variants", t_peaks, t_loop / t_peaks),
-        ("sweep() end to end, each variant read from the whole config", t_e2e_full, t_loop / t_e2e_full),
-        (f"sweep() end to end (build + kernel), {args.end_to_end} variants", t_e2e, t_loop / t_e2e),
+        (f"sweep() end to end: modes, {N} variants", t_e2e_modes, t_loop / t_e2e_modes),
+        (f"sweep() end to end: modes + 2000-point FRF, {N} variants", t_e2e_frf, t_loop / t_e2e_frf),
+        (f"sweep() end to end: modes + peaks, {N} variants", t_e2e, t_loop / t_e2e),
+        (f"  same, variants built one at a time, {args.end_to_end} variants", t_e2e_one, t_loop / t_e2e_one),
     ]
     print(f"{'what':<70} {'us/variant':>11} {'vs loop':>8}")
     for what, t, r in rows:
         print(f"{what:<70} {t * 1e6:>11.1f} {r:>7.1f}x")
+    scale = 1e6 / n_big
     print(
-        f"1e6 x peaks of a 2000-point FRF: kernel measured on {args.scaled} variants, {t_scaled * 1e6:.1f} "
-        f"us/variant -> extrapolated {t_scaled * 1e6 / 60:.1f} min on 1 core, {t_scaled * 1e6 / 120:.1f} min on "
-        f"2 (linear, ideal scaling); with the build (sweep end to end) {t_e2e * 1e6 / 120:.0f} min on 2; "
-        f"peak RSS {rss:.2f} GiB (before the scaled run {rss0 / 2**20:.2f} GiB)"
+        f"1e6 x peaks of a 2000-point FRF, sweep() end to end on one core: {n_big} variants in {t_big:.1f} s "
+        f"({t_big / n_big * 1e6:.1f} us/variant)" + ("" if args.million else f" -> {t_big * scale / 60:.1f} min for 1e6")
+        + f"; peak RSS {rss:.2f} GiB (before {rss0 / 2**20:.2f} GiB)"
     )
     if args.dask:
         from rbh.study.cluster import client_for
 
-        nd = args.end_to_end
+        nd = N
         for workers in (1, 2):
             with client_for(workers=workers) as client:
                 sweep(base, {"support.thickness": [2e-3, 3e-3]}, outputs=["modes"], client=client, progress=False)

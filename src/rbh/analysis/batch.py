@@ -517,13 +517,14 @@ def _direct_per_design(M, C, K, omega, in_idx, out_idx) -> np.ndarray:
 MAG_ROWS = 16
 
 
-def receptance_block(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray | None:
+def receptance_block(M, C, K, omega, in_idx: int, out_idx: int, out=None) -> np.ndarray | None:
     """H_out,in(omega) of N designs by the closed-form inverse of the input's 2x2 (or 1x1) block: (N, nf) complex.
 
     The complex form of :func:`receptance_squared` (same method, same
-    conditions; None where it does not apply).
+    conditions; None where it does not apply).  ``out``: a complex (N, nf)
+    array (or view) to write into.
     """
-    return _block_inverse(M, C, K, omega, in_idx, out_idx, squared=False)
+    return _block_inverse(M, C, K, omega, in_idx, out_idx, squared=False, out=out)
 
 
 def receptance_squared(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray | None:
@@ -540,15 +541,18 @@ def receptance_squared(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray 
     return _block_inverse(M, C, K, omega, in_idx, out_idx, squared=True)
 
 
-def _block_inverse(M, C, K, omega, in_idx, out_idx, squared):
+def _block_inverse(M, C, K, omega, in_idx, out_idx, squared, out=None):
     M, C, K = _stack(M, C, K)
     if np.iscomplexobj(K) or np.iscomplexobj(C):
         return None
     group = next(b for b in blocks(M, C, K) if in_idx in b)
     N = M.shape[0]
     omega = np.asarray(omega, dtype=float)
+    if out is None:
+        out = np.empty((N, omega.size), dtype=float if squared else complex)
     if out_idx not in group:
-        return np.zeros((N, omega.size), dtype=float if squared else complex)
+        out[...] = 0
+        return out
     if len(group) > 2:
         return None
     ix = np.ix_(range(N), group, group)
@@ -567,7 +571,6 @@ def _block_inverse(M, C, K, omega, in_idx, out_idx, squared):
     w = omega[None, :]
     w2 = w * w
     w4 = w2 * w2
-    out = np.empty((N, omega.size), dtype=float if squared else complex)
     for a in range(0, N, MAG_ROWS):
         r = slice(a, min(N, a + MAG_ROWS))
         c0, c1, c2, c3, c4 = (det[r, p, None] for p in range(5))
@@ -582,11 +585,9 @@ def _block_inverse(M, C, K, omega, in_idx, out_idx, squared):
         np.subtract(n0, nr, out=nr)
         ni = n1 * w
         if not squared:
+            # one complex division per point (numpy's is scaled: no overflow of |d|^2)
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                den = dr * dr + di * di
-                o = out[r]
-                o.real = (nr * dr + ni * di) / den  # (nr + i ni) (dr - i di) / |d|^2
-                o.imag = (ni * dr - nr * di) / den
+                np.divide(nr + 1j * ni, dr + 1j * di, out=out[r])
             continue
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             nr *= nr

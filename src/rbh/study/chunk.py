@@ -20,18 +20,19 @@ import numpy as np
 from ..errors import InputError
 from .plan import SweepPlan
 
-__all__ = ["evaluate_chunk"]
+__all__ = ["allocate", "evaluate_chunk"]
 
-def evaluate_chunk(p: SweepPlan, start: int, stop: int) -> dict[str, np.ndarray]:
+def evaluate_chunk(p: SweepPlan, start: int, stop: int, into: dict | None = None) -> dict[str, np.ndarray]:
     """Evaluate designs ``start .. stop - 1`` of a plan: arrays with the design axis first.
 
     The same function runs serially and on dask workers; its arguments are
-    plain data.
+    plain data.  ``into``: arrays of the whole plan (:func:`allocate`) whose
+    rows start..stop-1 receive the results (the returned arrays are views).
     """
     from .variants import builder_for, design_values
 
     N = stop - start
-    out = _allocate(p, N)
+    out = allocate(p, N) if into is None else {k: v[start:stop] for k, v in into.items()}
     with warnings.catch_warnings(record=True) as caught:
         # one design's warning repeated for thousands is noise: summarised once below
         warnings.simplefilter("always")
@@ -49,7 +50,8 @@ def evaluate_chunk(p: SweepPlan, start: int, stop: int) -> dict[str, np.ndarray]
     return out
 
 
-def _allocate(p: SweepPlan, N: int) -> dict[str, np.ndarray]:
+def allocate(p: SweepPlan, N: int) -> dict[str, np.ndarray]:
+    """The result arrays of N designs (NaN where nothing is found), design axis first."""
     out: dict[str, np.ndarray] = {}
     n, nf, npair = p.n_dofs, p.f_hz.size, len(p.pairs)
     if "modes" in p.outputs:
@@ -84,8 +86,14 @@ def _kernel(p: SweepPlan, M, C, K, idx, out: dict) -> None:
             # |H|^2 alone when only peaks are wanted; else the modal expansion
             H = squared = None
             if want_frf:
-                Hb = batch.receptance_block(M, C, K, omega, ii, oi)
+                full = idx.size == out["frf"].shape[0]
+                # every design of the chunk: written in place into the result rows
+                Hb = batch.receptance_block(M, C, K, omega, ii, oi, out=out["frf"][:, j] if full else None)
                 H = Hb[:, :, None, None] if Hb is not None else None
+                if Hb is not None and full:
+                    want_frf_copy = False
+                else:
+                    want_frf_copy = True
             elif want_peaks:
                 squared = batch.receptance_squared(M, C, K, omega, ii, oi)
             exp = None
@@ -93,7 +101,7 @@ def _kernel(p: SweepPlan, M, C, K, idx, out: dict) -> None:
                 exp = batch.expansion(M, C, K, [ii], [oi], cache=cache)  # the poles and residues refine the peaks
             if H is None and squared is None:
                 H = exp(omega)
-            if want_frf:
+            if want_frf and want_frf_copy:
                 out["frf"][idx, j] = H[:, :, 0, 0]
             if want_peaks:
                 pk = batch.peaks(exp, p.f_hz, H, p.max_peaks, squared=squared)

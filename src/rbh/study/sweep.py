@@ -60,6 +60,8 @@ def chunks(p: SweepPlan, chunk_size: int = CHUNK) -> list[tuple[int, int]]:
 
 def merge(p: SweepPlan, parts: Sequence[dict]) -> dict[str, np.ndarray]:
     """Concatenate chunk results along the design axis."""
+    if len(parts) == 1:
+        return dict(parts[0])
     return {k: np.concatenate([part[k] for part in parts], axis=0) for k in parts[0]}
 
 
@@ -120,10 +122,18 @@ def run(p: SweepPlan, chunk_size: int = CHUNK, client=None, progress: bool | Non
     parts_idx = chunks(p, chunk_size)
     bar = Progress(p.size, label, progress)
     if client is None:
+        from .chunk import allocate
+
+        # serial: the chunks write into the whole result (no copy of every chunk at the end); the static
+        # checks, whose keys only the first chunk knows, are concatenated
+        whole = allocate(p, p.size)
         parts = []
         for a, b in parts_idx:
-            parts.append(evaluate_chunk(p, a, b))
+            parts.append(evaluate_chunk(p, a, b, into=whole))
             bar.update(b - a, "designs")
+        bar.done(f"{p.size} designs")
+        rest = merge(p, [{k: v for k, v in part.items() if k not in whole} for part in parts])
+        return {**whole, **rest}
     else:
         from .cluster import map_chunks
 

@@ -404,8 +404,20 @@ def _diag(k: np.ndarray) -> np.ndarray:
     return out
 
 
+#: The last plan and its builder: the chunks of one serial sweep share the base's validation (a plan is immutable).
+_LAST: list = [None, None]
+
+
 def builder_for(plan) -> "ArrayBuilder | None":
     """The array builder of a sweep plan, or None when its varied keys are not all vectorised."""
+    if _LAST[0] is plan:
+        return _LAST[1]
+    builder = _builder_for(plan)
+    _LAST[:] = [plan, builder]
+    return builder
+
+
+def _builder_for(plan) -> "ArrayBuilder | None":
     from ..config import machine_and_system
 
     d = plan.description
