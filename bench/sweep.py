@@ -59,12 +59,11 @@ def kernel_modes_frf(M, C, K, peaks: bool):
     w = 2 * np.pi * F_HZ
     for a in range(0, M.shape[0], 2000):
         sl = slice(a, a + 2000)
+        exact = batch.block_inverse(M[sl], C[sl], K[sl], 1, 3)  # the closed-form inverse of the y block
         if peaks:
-            sq = batch.receptance_squared(M[sl], C[sl], K[sl], w, 1, 3)
-            exp = batch.expansion(M[sl], C[sl], K[sl], [1], [3])
-            out.append(batch.peaks(exp, F_HZ, None, 4, squared=sq)["amplitude"])
+            out.append(batch.peaks(exact, F_HZ, None, 4, squared=exact.squared(w))["amplitude"])
         else:
-            out.append(batch.receptance_block(M[sl], C[sl], K[sl], w, 1, 3))
+            out.append(exact(w))
     return out
 
 

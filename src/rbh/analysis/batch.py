@@ -29,7 +29,9 @@ from ..errors import InputError
 from ..system import coupled_groups
 
 __all__ = [
+    "BlockInverse",
     "Expansion",
+    "block_inverse",
     "block_poles",
     "direct_receptance",
     "expansion",
@@ -404,6 +406,18 @@ class Expansion:
             H[c0:c1].real = Hr
             H[c0:c1].imag = Hi
 
+    def candidate(self, d_idx, o_idx, i_idx):
+        """``w -> (H, dH/domega)`` of entries (design, output, input) at one frequency each (for :func:`peaks`)."""
+        Rp = self.R[d_idx, :, o_idx, i_idx]  # (P, 2n)
+        lam = self.lam[d_idx]
+
+        def h_dh(w):
+            s = 1j * w
+            g = 1.0 / (s[:, None] - lam)
+            return np.sum(Rp * g, axis=1), np.sum(-1j * Rp * g * g, axis=1)
+
+        return h_dh
+
     def derivative(self, omega) -> tuple[np.ndarray, np.ndarray]:
         """H and dH/domega at one frequency per design, omega (N, k): both (N, k, nout, nin)."""
         s = 1j * np.asarray(omega, dtype=float)
@@ -517,64 +531,34 @@ def _direct_per_design(M, C, K, omega, in_idx, out_idx) -> np.ndarray:
 MAG_ROWS = 16
 
 
-def receptance_block(M, C, K, omega, in_idx: int, out_idx: int, out=None) -> np.ndarray | None:
-    """H_out,in(omega) of N designs by the closed-form inverse of the input's 2x2 (or 1x1) block: (N, nf) complex.
+class BlockInverse:
+    """H_out,in of N designs as the rational function adj(D)_oi / det D of the input's 1- or 2-DOF block.
 
-    The complex form of :func:`receptance_squared` (same method, same
-    conditions; None where it does not apply).  ``out``: a complex (N, nf)
-    array (or view) to write into.
+    D(s) = M s^2 + C s + K of the DOFs coupled to the input
+    (:func:`blocks`): H = num(s) / det(s) with num a quadratic (an entry of
+    D, signed) and det a quartic (or quadratic) with real coefficients.  At
+    s = i omega both split into real polynomials in omega^2, so that |H|^2 or
+    H cost a few real operations per point and no decomposition.  This is
+    the direct solve of :func:`direct_receptance` in closed form, exact.
+
+    Attributes
+    ----------
+    num : ndarray (N, 3)
+        Coefficients of num(s), highest power first.
+    det : ndarray (N, 5)
+        Coefficients of det(s), highest power first (a 1-DOF block padded with zeros).
+    ok : ndarray (N,) of bool
+        All True (no expansion to distrust; for :func:`peaks`).
     """
-    return _block_inverse(M, C, K, omega, in_idx, out_idx, squared=False, out=out)
 
+    def __init__(self, num, det):
+        self.num, self.det = num, det
+        self.ok = np.ones(num.shape[0], dtype=bool)
 
-def receptance_squared(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray | None:
-    """|H_out,in(omega)|^2 of N designs by the closed-form inverse of the input's 2x2 (or 1x1) block: (N, nf).
-
-    H = adj(D)_oi / det D with D(s) = M s^2 + C s + K of the DOFs coupled to
-    the input (:func:`blocks`); at s = i omega both are real polynomials in
-    omega^2 split into real and imaginary parts, so that |H|^2 costs a few real
-    operations per point, without a decomposition.  This is the direct solve
-    of :func:`direct_receptance`, exact; it returns None when the input's
-    block has more than 2 DOFs or the matrices are complex (use
-    :class:`Expansion`).
-    """
-    return _block_inverse(M, C, K, omega, in_idx, out_idx, squared=True)
-
-
-def _block_inverse(M, C, K, omega, in_idx, out_idx, squared, out=None):
-    M, C, K = _stack(M, C, K)
-    if np.iscomplexobj(K) or np.iscomplexobj(C):
-        return None
-    group = next(b for b in blocks(M, C, K) if in_idx in b)
-    N = M.shape[0]
-    omega = np.asarray(omega, dtype=float)
-    if out is None:
-        out = np.empty((N, omega.size), dtype=float if squared else complex)
-    if out_idx not in group:
-        out[...] = 0
-        return out
-    if len(group) > 2:
-        return None
-    ix = np.ix_(range(N), group, group)
-    Mb, Cb, Kb = M[ix], C[ix], K[ix]
-    det = _char_poly(Mb, Cb, Kb)  # highest power first
-    if len(group) == 1:
-        num = np.stack([np.zeros(N), np.zeros(N), np.ones(N)], axis=1)
-    else:
-        i, o = group.index(in_idx), group.index(out_idx)
-        sign = 1.0 if i == o else -1.0
-        j, k = (1 - i, 1 - i) if i == o else (o, i)
-        num = sign * np.stack([Mb[:, j, k], Cb[:, j, k], Kb[:, j, k]], axis=1)
-    # at s = i w: det = (c0 w^4 - c2 w^2 + c4) + i w (c3 - c1 w^2), num = (n2 s^2 + n1 s + n0) likewise
-    if det.shape[1] == 3:  # a 1-DOF block: a quadratic, padded to the quartic's form
-        det = np.concatenate([np.zeros((N, 2)), det], axis=1)
-    w = omega[None, :]
-    w2 = w * w
-    w4 = w2 * w2
-    for a in range(0, N, MAG_ROWS):
-        r = slice(a, min(N, a + MAG_ROWS))
-        c0, c1, c2, c3, c4 = (det[r, p, None] for p in range(5))
-        n2, n1, n0 = (num[r, p, None] for p in range(3))
+    def _parts(self, r, w, w2, w4):
+        c0, c1, c2, c3, c4 = (self.det[r, p, None] for p in range(5))
+        n2, n1, n0 = (self.num[r, p, None] for p in range(3))
+        # at s = i w: det = (c0 w^4 - c2 w^2 + c4) + i w (c3 - c1 w^2), num = (n0 - n2 w^2) + i n1 w
         dr = c0 * w4
         dr -= c2 * w2
         dr += c4
@@ -584,20 +568,116 @@ def _block_inverse(M, C, K, omega, in_idx, out_idx, squared, out=None):
         nr = n2 * w2
         np.subtract(n0, nr, out=nr)
         ni = n1 * w
-        if not squared:
-            # one complex division per point (numpy's is scaled: no overflow of |d|^2)
+        return nr, ni, dr, di
+
+    def _grid(self, omega, out, squared):
+        N = self.num.shape[0]
+        w = np.asarray(omega, dtype=float)[None, :]
+        w2 = w * w
+        w4 = w2 * w2
+        if out is None:
+            out = np.empty((N, w.shape[1]), dtype=float if squared else complex)
+        for a in range(0, N, MAG_ROWS):
+            r = slice(a, min(N, a + MAG_ROWS))
+            nr, ni, dr, di = self._parts(r, w, w2, w4)
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                np.divide(nr + 1j * ni, dr + 1j * di, out=out[r])
-            continue
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            nr *= nr
-            ni *= ni
-            nr += ni
-            dr *= dr
-            di *= di
-            dr += di
-            np.divide(nr, dr, out=out[r])
-    return out
+                if not squared:
+                    # H = num conj(det) / |det|^2 in real arithmetic, written into the real and imaginary parts
+                    den = dr * dr
+                    den += di * di
+                    np.reciprocal(den, out=den)
+                    o = out[r]
+                    re = nr * dr
+                    re += ni * di
+                    re *= den
+                    o.real = re
+                    ni *= dr
+                    nr *= di
+                    ni -= nr
+                    ni *= den
+                    o.imag = ni
+                    continue
+                nr *= nr
+                ni *= ni
+                nr += ni
+                dr *= dr
+                di *= di
+                dr += di
+                np.divide(nr, dr, out=out[r])
+        return out
+
+    def __call__(self, omega, out=None) -> np.ndarray:
+        """H at ``omega`` (rad/s, (nf,)): (N, nf) complex, written into ``out`` when given."""
+        return self._grid(omega, out, squared=False)
+
+    def squared(self, omega, out=None) -> np.ndarray:
+        """|H|^2 at ``omega`` (rad/s, (nf,)): (N, nf)."""
+        return self._grid(omega, out, squared=True)
+
+    def candidate(self, d_idx, o_idx=None, i_idx=None):
+        """``w -> (H, dH/domega)`` at one frequency per entry of ``d_idx`` (designs), for :func:`peaks`."""
+        n, c = self.num[d_idx], self.det[d_idx]
+
+        def h_dh(w):
+            s = 1j * w
+            nv = (n[:, 0] * s + n[:, 1]) * s + n[:, 2]
+            dn = 2 * n[:, 0] * s + n[:, 1]
+            dv = (((c[:, 0] * s + c[:, 1]) * s + c[:, 2]) * s + c[:, 3]) * s + c[:, 4]
+            dd = ((4 * c[:, 0] * s + 3 * c[:, 1]) * s + 2 * c[:, 2]) * s + c[:, 3]
+            h = nv / dv
+            return h, 1j * (dn * dv - nv * dd) / (dv * dv)
+
+        return h_dh
+
+
+class _Zero(BlockInverse):
+    """An output the input's block does not reach: H = 0 everywhere."""
+
+    def _grid(self, omega, out, squared):
+        N = self.num.shape[0]
+        if out is None:
+            out = np.empty((N, np.size(omega)), dtype=float if squared else complex)
+        out[...] = 0
+        return out
+
+
+def block_inverse(M, C, K, in_idx: int, out_idx: int) -> BlockInverse | None:
+    """The :class:`BlockInverse` of a DOF pair, or None when the input's block has more than 2 DOFs or M, C, K
+    are complex (then use :class:`Expansion`)."""
+    M, C, K = _stack(M, C, K)
+    if np.iscomplexobj(K) or np.iscomplexobj(C):
+        return None
+    group = next(b for b in blocks(M, C, K) if in_idx in b)
+    N = M.shape[0]
+    if out_idx not in group:
+        return _Zero(np.zeros((N, 3)), np.zeros((N, 5)))
+    if len(group) > 2:
+        return None
+    ix = np.ix_(range(N), group, group)
+    Mb, Cb, Kb = M[ix], C[ix], K[ix]
+    det = _char_poly(Mb, Cb, Kb)  # highest power first
+    if len(group) == 1:
+        num = np.stack([np.zeros(N), np.zeros(N), np.ones(N)], axis=1)
+        det = np.concatenate([np.zeros((N, 2)), det], axis=1)  # a quadratic in the quartic's form
+    else:
+        i, o = group.index(in_idx), group.index(out_idx)
+        sign = 1.0 if i == o else -1.0
+        j, k = (1 - i, 1 - i) if i == o else (o, i)  # adj of a 2x2: the other diagonal entry, or minus the entry
+        num = sign * np.stack([Mb[:, j, k], Cb[:, j, k], Kb[:, j, k]], axis=1)
+    return BlockInverse(num, det)
+
+
+def receptance_block(M, C, K, omega, in_idx: int, out_idx: int, out=None) -> np.ndarray | None:
+    """H_out,in(omega) of N designs by :class:`BlockInverse`: (N, nf) complex (into ``out`` when given), or None
+    where it does not apply."""
+    b = block_inverse(M, C, K, in_idx, out_idx)
+    return None if b is None else b(omega, out)
+
+
+def receptance_squared(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray | None:
+    """|H_out,in(omega)|^2 of N designs by :class:`BlockInverse`: (N, nf), or None where it does not apply."""
+    b = block_inverse(M, C, K, in_idx, out_idx)
+    return None if b is None else b.squared(omega)
 
 
 def peaks(
@@ -607,8 +687,9 @@ def peaks(
 
     Parameters
     ----------
-    exp : Expansion
-        The poles and residues behind ``H``.
+    exp : Expansion or BlockInverse
+        The poles and residues behind ``H`` (or its closed form): anything with
+        ``candidate(d_idx, o_idx, i_idx)`` and ``ok``.
     f_hz : ndarray (nf,)
     H : ndarray (N, nf, nout, nin) or None
         ``exp`` evaluated on ``f_hz`` (None: give ``squared``).
@@ -663,15 +744,7 @@ def peaks(
     lo = 2 * np.pi * f_hz[k_idx - 1]
     hi = 2 * np.pi * f_hz[k_idx + 1]
     if d_idx.size:
-        Rp = exp.R[d_idx, :, o_idx, i_idx]  # (P, 2n)
-        lam = exp.lam[d_idx]
-
-        def h_dh(w):
-            s = 1j * w
-            g = 1.0 / (s[:, None] - lam)
-            h = np.sum(Rp * g, axis=1)
-            dh = np.sum(-1j * Rp * g * g, axis=1)
-            return h, dh
+        h_dh = exp.candidate(d_idx, o_idx, i_idx)
 
         def slope(w):
             h, dh = h_dh(w)

@@ -82,29 +82,26 @@ def _kernel(p: SweepPlan, M, C, K, idx, out: dict) -> None:
         omega = 2 * np.pi * p.f_hz
         for j, (o, i) in enumerate(p.pairs):
             oi, ii = p.dofs.index(o), p.dofs.index(i)
-            # on the grid: the closed-form inverse of the input's 2x2 block (a direct solve) where it applies,
-            # |H|^2 alone when only peaks are wanted; else the modal expansion
+            # the closed-form inverse of the input's 2x2 block (a direct solve) where it applies: H, or |H|^2
+            # alone for peaks, on the grid and at the refined peaks; else the modal expansion
             H = squared = None
-            if want_frf:
-                full = idx.size == out["frf"].shape[0]
-                # every design of the chunk: written in place into the result rows
-                Hb = batch.receptance_block(M, C, K, omega, ii, oi, out=out["frf"][:, j] if full else None)
-                H = Hb[:, :, None, None] if Hb is not None else None
-                if Hb is not None and full:
-                    want_frf_copy = False
-                else:
-                    want_frf_copy = True
-            elif want_peaks:
-                squared = batch.receptance_squared(M, C, K, omega, ii, oi)
-            exp = None
-            if want_peaks or (want_frf and H is None):
-                exp = batch.expansion(M, C, K, [ii], [oi], cache=cache)  # the poles and residues refine the peaks
-            if H is None and squared is None:
-                H = exp(omega)
-            if want_frf and want_frf_copy:
-                out["frf"][idx, j] = H[:, :, 0, 0]
+            exact = batch.block_inverse(M, C, K, ii, oi)
+            if exact is not None:
+                full = idx.size == out["frf"].shape[0] if want_frf else False
+                if want_frf:
+                    H = exact(omega, out=out["frf"][:, j] if full else None)[:, :, None, None]
+                    if not full:
+                        out["frf"][idx, j] = H[:, :, 0, 0]
+                elif want_peaks:
+                    squared = exact.squared(omega)
+                ref = exact
+            else:
+                ref = batch.expansion(M, C, K, [ii], [oi], cache=cache)
+                H = ref(omega)
+                if want_frf:
+                    out["frf"][idx, j] = H[:, :, 0, 0]
             if want_peaks:
-                pk = batch.peaks(exp, p.f_hz, H, p.max_peaks, squared=squared)
+                pk = batch.peaks(ref, p.f_hz, H, p.max_peaks, squared=squared)
                 out["peak_f_hz"][idx, j] = pk["f_hz"][:, 0, 0]
                 out["peak_amplitude"][idx, j] = pk["amplitude"][:, 0, 0]
                 out["n_peaks"][idx, j] = pk["n_peaks"][:, 0, 0]
