@@ -271,3 +271,32 @@ def test_receptance_block_is_the_direct_solve():
     H = batch.receptance_block(M1, C1, K1, w, 0, 0)
     ref = 1.0 / (K1[:, 0, 0, None] + 1j * w * C1[:, 0, 0, None] - w**2 * M1[:, 0, 0, None])
     assert np.max(np.abs(H - ref) / np.abs(ref).max(axis=1, keepdims=True)) < 1e-12
+
+
+def test_peaks_alone_match_the_one_design_frf():
+    thick = np.array([1.6e-3, 2.5e-3, 3.9e-3])
+    f = np.linspace(0.0, 200.0, 1201)
+    ds = sweep("paper", {"support.thickness": thick}, outputs=["peaks"], f_hz=f, progress=False)
+    for d, t in enumerate(thick):
+        h = rbh.frf(rbh.load_machine("paper", {"support.thickness": t}).system(), "y_i", "y_o", f)
+        found = h.peaks()
+        assert int(ds.n_peaks.values[d, 0]) == len(found)
+        k = len(found)
+        assert _rel(ds.peak_f_hz.values[d, 0, :k], [pk.f_hz for pk in found]) < 1e-8  # rbh.frf's xatol
+        assert _rel(ds.peak_amplitude_m_per_n.values[d, 0, :k], [pk.amplitude for pk in found]) < 1e-10
+
+
+def test_chunks_are_bounded_by_memory(monkeypatch):
+    from rbh.study import sweep as sweep_module
+
+    p = sweep_module.plan("paper", {"support.thickness": np.linspace(2e-3, 3e-3, 50)}, outputs=["peaks"])
+    per = sweep_module.chunk_bytes_per_design(p)
+    assert per >= p.f_hz.size * 8
+    monkeypatch.setattr(sweep_module, "CHUNK_BYTES", 7 * per)
+    parts = sweep_module.chunks(p, 2000)
+    assert max(b - a for a, b in parts) == 7 and parts[-1][1] == 50
+    whole = sweep_module.to_dataset(p, sweep_module.run(p, progress=False))
+    monkeypatch.setattr(sweep_module, "CHUNK_BYTES", 2**40)
+    one = sweep_module.to_dataset(p, sweep_module.run(p, progress=False))
+    xr = pytest.importorskip("xarray")
+    xr.testing.assert_identical(whole, one)

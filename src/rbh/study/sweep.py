@@ -52,10 +52,30 @@ _REEXPORTED = (MAX_FRF_BYTES, MAX_RESULT_BYTES, _quantity, _si)
 #: Default number of designs per chunk (memory per chunk: see docs/scale.md).
 CHUNK = 2000
 
+#: Largest working memory (bytes) of one chunk's frequency arrays; longer grids get fewer designs per chunk.
+CHUNK_BYTES = 256 * 2**20
+
+
+def chunk_bytes_per_design(p: SweepPlan) -> int:
+    """Estimated working memory of one design in a chunk, bytes (before anything is allocated).
+
+    Per DOF pair and frequency point: |H|^2 or H (8 or 16 bytes), the peak
+    search's comparisons (3 bytes) and one more temporary of the grid (8);
+    the full FRF output (16 per point and pair) lives in the result.
+    """
+    nf, npair = p.f_hz.size, max(1, len(p.pairs))
+    if not ({"peaks", "frf"} & set(p.outputs)):
+        return 64 * p.n_dofs**2
+    per_point = (16 if "frf" in p.outputs else 8) + 3 + 8
+    return nf * npair * per_point
+
+
 def chunks(p: SweepPlan, chunk_size: int = CHUNK) -> list[tuple[int, int]]:
-    if chunk_size < 1:
+    """(start, stop) of the chunks: at most ``chunk_size`` designs, and at most :data:`CHUNK_BYTES` of work each."""
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
         raise InputError("chunk_size", chunk_size, "an integer >= 1")
-    return [(a, min(p.size, a + chunk_size)) for a in range(0, p.size, chunk_size)]
+    size = int(max(1, min(chunk_size, CHUNK_BYTES // chunk_bytes_per_design(p))))
+    return [(a, min(p.size, a + size)) for a in range(0, p.size, size)]
 
 
 def merge(p: SweepPlan, parts: Sequence[dict]) -> dict[str, np.ndarray]:
