@@ -1,25 +1,36 @@
 """Sweeps: one machine description, many variants, evaluated as stacked arrays.
 
 :func:`sweep` varies dotted config keys (``"support.thickness"``,
-``"support.E"`` ...) over a grid or over paired samples, builds each
-variant's linear system from the plain description (the validated config,
-exactly as ``rbh.load_machine(...).derive(overrides)`` does), stacks their
-M, C, K as (N, n, n) and evaluates them with the batched kernel
+``"support.E"`` ...) over a grid or over paired samples and evaluates the
+variants' stacked M, C, K (N, n, n) with the batched kernel
 :mod:`rbh.analysis.batch`: modes, FRF peaks of chosen DOF pairs, static
 deflection and the layers' strain checks.  The arrays keep the design axis
 first; :func:`to_dataset` wraps them as an :class:`xarray.Dataset` at the
 edge, with one dimension per varied key (grid) or one ``design`` dimension
 (paired), and units in the attributes.
 
-Work is done in chunks of designs (:func:`evaluate_chunk`): the serial run
-loops over them, a dask cluster maps the same function over them
-(:mod:`rbh.study.cluster`).  A chunk receives only plain data: the raw
-config dict, its source and base directory, and the list of overrides.
+The pieces, one module each:
+
+* :mod:`rbh.study.values` — the values of a varied key (ranges, lists, units);
+* :mod:`rbh.study.plan` — :class:`SweepPlan`, everything validated before any work;
+* :mod:`rbh.study.variants` — variants built over arrays of designs (component
+  laws over arrays, one range check per field) where the keys allow it;
+* :mod:`rbh.study.chunk` — :func:`evaluate_chunk`, one chunk of designs (the
+  others built one at a time from the configuration, exactly as
+  ``rbh.load_machine(...).derive(overrides)`` does);
+* :mod:`rbh.study.dataset` — the xarray wrapping and atomic writing;
+* this module — chunking, the serial or dask run, :func:`sweep`.
+
+Work is done in chunks of designs: the serial run loops over them, a dask
+cluster maps the same function over them (:mod:`rbh.study.cluster`).  A
+chunk receives only plain data: the raw config dict, its source and base
+directory, and the list of overrides.
 
 Frequency-dependent or hysteretic models (material laws K(omega), tables,
-bushings; a complex constant K) have no constant state matrix: their
-variants go through the one-design analyses (``rbh.modal``, ``rbh.frf``),
-design by design.  This is exact and slower; see docs/scale.md.
+bushings; a complex constant K) have no constant real state matrix: their
+modes come from the batched per-mode iteration, their FRFs from the
+one-design analyses, design by design.  This is exact and slower; see
+docs/scale.md.
 """
 
 from __future__ import annotations
