@@ -145,7 +145,7 @@ def modes(M, C, K, cache=None) -> dict:
 
 
 #: Newton steps that polish the closed-form roots of a block's characteristic polynomial.
-POLISH_STEPS = 3
+POLISH_STEPS = 2
 
 #: Largest relative last Newton step (and smallest relative root separation) for a closed-form root to be
 #: kept; designs outside fall back to ``numpy.linalg.eigvals`` of the state matrix.
@@ -555,55 +555,56 @@ class BlockInverse:
         self.num, self.det = num, det
         self.ok = np.ones(num.shape[0], dtype=bool)
 
-    def _parts(self, r, w, w2, w4):
-        c0, c1, c2, c3, c4 = (self.det[r, p, None] for p in range(5))
-        n2, n1, n0 = (self.num[r, p, None] for p in range(3))
-        # at s = i w: det = (c0 w^4 - c2 w^2 + c4) + i w (c3 - c1 w^2), num = (n0 - n2 w^2) + i n1 w
-        dr = c0 * w4
-        dr -= c2 * w2
-        dr += c4
-        di = c1 * w2
-        np.subtract(c3, di, out=di)
-        di *= w
-        nr = n2 * w2
-        np.subtract(n0, nr, out=nr)
-        ni = n1 * w
-        return nr, ni, dr, di
-
     def _grid(self, omega, out, squared):
         N = self.num.shape[0]
         w = np.asarray(omega, dtype=float)[None, :]
+        nf = w.shape[1]
         w2 = w * w
         w4 = w2 * w2
         if out is None:
-            out = np.empty((N, w.shape[1]), dtype=float if squared else complex)
-        for a in range(0, N, MAG_ROWS):
-            r = slice(a, min(N, a + MAG_ROWS))
-            nr, ni, dr, di = self._parts(r, w, w2, w4)
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                if not squared:
-                    # H = num conj(det) / |det|^2 in real arithmetic, written into the real and imaginary parts
-                    den = dr * dr
-                    den += di * di
-                    np.reciprocal(den, out=den)
-                    o = out[r]
-                    re = nr * dr
-                    re += ni * di
-                    re *= den
-                    o.real = re
-                    ni *= dr
-                    nr *= di
-                    ni -= nr
-                    ni *= den
-                    o.imag = ni
+            out = np.empty((N, nf), dtype=float if squared else complex)
+        # scratch rows reused for every block: temporaries of this size would each be a fresh mmap
+        dr, di, nr, ni, t = (np.empty((MAG_ROWS, nf)) for _ in range(5))
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            for a in range(0, N, MAG_ROWS):
+                b = min(N, a + MAG_ROWS)
+                k = b - a
+                DR, DI, NR, NI, T = dr[:k], di[:k], nr[:k], ni[:k], t[:k]
+                c0, c1, c2, c3, c4 = (self.det[a:b, p, None] for p in range(5))
+                n2, n1, n0 = (self.num[a:b, p, None] for p in range(3))
+                # at s = i w: det = (c0 w^4 - c2 w^2 + c4) + i w (c3 - c1 w^2), num = (n0 - n2 w^2) + i n1 w
+                np.multiply(c0, w4, out=DR)
+                np.multiply(c2, w2, out=T)
+                DR -= T
+                DR += c4
+                np.multiply(c1, w2, out=DI)
+                np.subtract(c3, DI, out=DI)
+                DI *= w
+                np.multiply(n2, w2, out=NR)
+                np.subtract(n0, NR, out=NR)
+                np.multiply(n1, w, out=NI)
+                if squared:
+                    NR *= NR
+                    NI *= NI
+                    NR += NI
+                    DR *= DR
+                    DI *= DI
+                    DR += DI
+                    np.divide(NR, DR, out=out[a:b])
                     continue
-                nr *= nr
-                ni *= ni
-                nr += ni
-                dr *= dr
-                di *= di
-                dr += di
-                np.divide(nr, dr, out=out[r])
+                # H = num conj(det) / |det|^2 in real arithmetic, into the real and imaginary parts
+                o = out[a:b]
+                np.multiply(DR, DR, out=T)
+                T += DI * DI
+                np.reciprocal(T, out=T)
+                np.multiply(NR, DR, out=o.real)
+                o.real += NI * DI
+                o.real *= T
+                NI *= DR
+                NR *= DI
+                NI -= NR
+                NI *= T
+                o.imag = NI
         return out
 
     def __call__(self, omega, out=None) -> np.ndarray:
