@@ -134,6 +134,13 @@ def main(argv=None):
     t_peaks, _, _ = best_of(lambda: kernel_modes_frf(M, C, K, peaks=True), 2)
     t_modes, t_frf, t_peaks = t_modes / N, t_frf / N, t_peaks / N
 
+    def modes_by_eig():  # the previous kernel: numpy.linalg.eig of each block's 4x4 state matrix
+        lam = [np.linalg.eig(batch.state_matrices(*(X[np.ix_(range(N), b, b)] for X in (M, C, K))))[0]
+               for b in batch.blocks(M, C, K)]
+        return batch._modes_from(np.concatenate(lam, axis=1), M.shape[1])
+
+    t_eig = best_of(modes_by_eig, 3)[0] / N
+
     vary = {"support.thickness": np.linspace(1.5e-3, 4e-3, N)}
 
     def e2e(outputs, v=vary):
@@ -164,6 +171,7 @@ def main(argv=None):
     rows = [
         ("loop rbh.modal + rbh.frf + peaks (fresh system, build excluded)", t_loop, 1.0),
         ("loop incl. build (derive + system + modal + frf + peaks)", t_loop_build, t_loop / t_loop_build),
+        (f"kernel: modes by numpy.linalg.eig of the 4x4 blocks (before), {N} variants", t_eig, t_loop / t_eig),
         (f"kernel: modes alone, {N} variants", t_modes, t_loop / t_modes),
         (f"kernel: modes + 2000-point FRF, {N} variants", t_frf, t_loop / t_frf),
         (f"kernel: modes + FRF peaks (refined), {N} variants", t_peaks, t_loop / t_peaks),

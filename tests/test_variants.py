@@ -70,7 +70,22 @@ for _key in ("kx", "ky", "cx", "cy", "thickness"):
     CASES.append((_raw_explicit(), f"support.{_key}", [1e-3, 4e-3] if _key == "thickness" else [3e7, 9e7]))
 
 
-@pytest.mark.parametrize("raw,key,values", CASES, ids=[f"{c[0]['support']['type']}:{c[1]}" for c in CASES])
+def _paper_with(**support):
+    raw = copy.deepcopy(PAPER)
+    raw["support"].update(support)
+    return raw
+
+
+# the damping laws and omega_n choices the viscous C_pu is tuned by, with the masses that tune it
+for _law, _wn in (("equivalent-viscous", "assembly"), ("paper", "65 Hz"), ("equivalent-viscous", "outer")):
+    for _key, _v in (("masses.m_i", [90.0, 200.0]), ("masses.m_o", [70.0, 250.0]), ("support.E", [40e6, 90e6])):
+        CASES.append((_paper_with(damping=_law, omega_n=_wn), _key, _v))
+_RIGID = copy.deepcopy(PAPER)
+_RIGID["support"] = {"type": "rigid"}
+CASES += [(_RIGID, "masses.m_i", [90.0, 200.0]), (_RIGID, "bearing.k", [5e7, 2e8]), (_RIGID, "bearing.c", [10.0, 9e3])]
+
+
+@pytest.mark.parametrize("raw,key,values", CASES, ids=[f"{c[0]['support'].get('type')}-{c[0]['support'].get('damping', '')}-{c[0]['support'].get('omega_n', '')}:{c[1]}" for c in CASES])
 def test_every_vectorised_field_matches_the_one_design_build(raw, key, values):
     b = _builder(raw, [key])
     M, C, K = b.matrices({key: np.array(values)}, lambda j: [(key, values[j])])

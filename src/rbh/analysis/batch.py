@@ -6,18 +6,24 @@ first axis is the design.  One design is the N = 1 case.  They are the
 numerical kernel of :func:`rbh.study.sweep.sweep`; nothing here knows about
 configurations, units or DOF names.
 
-Method (the same as the one-design analyses, eqs. 2-5 in first-order form):
+Method (the same equations as the one-design analyses, eqs. 2-5):
 
-* modes: one batched eigen-decomposition of the state matrices
-  A = [[0, I], [-M^-1 K, -M^-1 C]] of shape (N, 2n, 2n) (``numpy.linalg.eig``
-  broadcasts LAPACK's geev over the leading axis);
-* receptance: modal superposition H_jk(omega) = sum_r R_jkr / (i omega - lambda_r)
-  with residues from the same decomposition, evaluated pole by pole over
-  chunks of designs (memory bounded by ``max_bytes``) and checked against a
-  batched direct solve of D(omega) at three frequencies per design; a design
-  that fails the check (ill-conditioned eigenvectors) is solved directly;
-* peaks: local maxima of |H| on the grid, refined by bisection on the sign of
-  d|H|^2/domega, evaluated analytically from the poles and residues;
+* modes: the poles of every group of DOFs that no design couples
+  (:func:`blocks`; x and y of an isotropic model are two).  Groups of 1 or 2
+  DOFs: the roots of det(M s^2 + C s + K) in closed form, polished by Newton
+  and checked (:func:`block_poles`; a design that fails the check is
+  decomposed by ``numpy.linalg.eigvals``); larger groups: a batched
+  ``eigvals`` of the state matrices A = [[0, I], [-M^-1 K, -M^-1 C]];
+* receptance of a pair whose input lies in a group of <= 2 DOFs: the
+  closed-form inverse H = adj(D)_oi / det D (:class:`BlockInverse`, a direct
+  solve in a few real operations per point); otherwise modal superposition
+  H_jk(omega) = sum_r R_jkr / (i omega - lambda_r) with residues from a
+  batched eigen-decomposition (:class:`Expansion`), evaluated over chunks of
+  designs and checked against a batched direct solve of D(omega) at three
+  frequencies per design; a design that fails the check (ill-conditioned
+  eigenvectors) is solved directly;
+* peaks: local maxima of |H| on the grid, refined by a bracketed regula falsi
+  on d|H|^2/domega evaluated analytically (closed form, or poles and residues);
 * static: a batched solve of K(0) q = f.
 """
 
