@@ -570,12 +570,12 @@ class BlockInverse:
         if out is None:
             out = np.empty((N, nf), dtype=float if squared else complex)
         # scratch rows reused for every block: temporaries of this size would each be a fresh mmap
-        dr, di, nr, ni, t = (np.empty((MAG_ROWS, nf)) for _ in range(5))
+        dr, di, nr, ni, t, u = (np.empty((MAG_ROWS, nf)) for _ in range(6))
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             for a in range(0, N, MAG_ROWS):
                 b = min(N, a + MAG_ROWS)
                 k = b - a
-                DR, DI, NR, NI, T = dr[:k], di[:k], nr[:k], ni[:k], t[:k]
+                DR, DI, NR, NI, T, U = dr[:k], di[:k], nr[:k], ni[:k], t[:k], u[:k]
                 c0, c1, c2, c3, c4 = (self.det[a:b, p, None] for p in range(5))
                 n2, n1, n0 = (self.num[a:b, p, None] for p in range(3))
                 # at s = i w: det = (c0 w^4 - c2 w^2 + c4) + i w (c3 - c1 w^2), num = (n0 - n2 w^2) + i n1 w
@@ -601,15 +601,18 @@ class BlockInverse:
                 # H = num conj(det) / |det|^2 in real arithmetic, into the real and imaginary parts
                 o = out[a:b]
                 np.multiply(DR, DR, out=T)
-                T += DI * DI
+                np.multiply(DI, DI, out=U)
+                T += U
                 np.reciprocal(T, out=T)
-                np.multiply(NR, DR, out=o.real)
-                o.real += NI * DI
-                o.real *= T
+                np.multiply(NR, DR, out=U)
+                np.multiply(NI, DI, out=o.imag)  # o.imag as scratch before its own value
+                U += o.imag
+                U *= T
                 NI *= DR
                 NR *= DI
                 NI -= NR
                 NI *= T
+                o.real = U
                 o.imag = NI
         return out
 
