@@ -244,10 +244,13 @@ def block_poles(M, C, K) -> np.ndarray:
                     dv = dv * z + dcoef[:, j, None]
             step = np.where(dv != 0, pv / dv, 0)
             z = z - step
-        size = np.maximum(np.abs(z), 1.0)
-        ok = np.all(np.isfinite(z), axis=1) & np.all(np.abs(step) <= POLISH_RTOL * size, axis=1)
-        gap = np.where(np.eye(deg, dtype=bool), np.inf, np.abs(z[:, :, None] - z[:, None, :]))
-        ok &= np.all(gap.min(axis=2) > 1e-6 * size, axis=1)
+        # squared magnitudes (no square roots); the scaled roots are O(1), size >= 1
+        size2 = np.maximum(z.real**2 + z.imag**2, 1.0)
+        ok = np.all(np.isfinite(z), axis=1) & np.all(step.real**2 + step.imag**2 <= POLISH_RTOL**2 * size2, axis=1)
+        for a in range(deg):
+            for b in range(a + 1, deg):
+                dz = z[:, a] - z[:, b]
+                ok &= dz.real**2 + dz.imag**2 > 1e-12 * np.maximum(size2[:, a], size2[:, b])
     lam = z * w0[:, None]
     bad = np.flatnonzero(~ok)
     if bad.size:
