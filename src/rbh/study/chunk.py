@@ -40,10 +40,10 @@ def evaluate_chunk(p: SweepPlan, start: int, stop: int, into: dict | None = None
         if arrays is not None and "static" in p.outputs and not arrays.covers(p.link_checks):
             arrays = None  # a link check the array laws do not evaluate: design by design
         if arrays is not None:
-            M, C, K = arrays.matrices(design_values(p, start, stop), lambda j: p.design_overrides(start + j))
+            M, C, K, links = arrays.build(design_values(p, start, stop), lambda j: p.design_overrides(start + j))
             _kernel(p, M, C, K, np.arange(N), out)
             if "static" in p.outputs:
-                _static_arrays(p, arrays, K, out)
+                _static_arrays(p, arrays, K, links, out)
         else:
             _one_by_one(p, start, stop, out)
     _summarise_warnings(caught, N, start)
@@ -151,7 +151,7 @@ def _one_by_one(p: SweepPlan, start: int, stop: int, out: dict) -> None:
         _static(p, systems, out)
 
 
-def _static_arrays(p: SweepPlan, arrays, K, out: dict) -> None:
+def _static_arrays(p: SweepPlan, arrays, K, links, out: dict) -> None:
     """Static deflection and the link checks of vectorised variants (linear links: one batched solve)."""
     from ..analysis import batch
 
@@ -167,7 +167,7 @@ def _static_arrays(p: SweepPlan, arrays, K, out: dict) -> None:
         if sb is not None:
             d -= q[:, sb]
         deflection[link.name] = d
-    checks = arrays.link_checks(deflection)
+    checks = arrays.link_checks(deflection, links)
     for name, key in p.link_checks:
         out[f"static:{name}:{key}"] = checks[(name, key)]
     for name in dict.fromkeys(n for n, _ in p.link_checks):

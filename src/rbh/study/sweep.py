@@ -163,6 +163,9 @@ def run(p: SweepPlan, chunk_size: int = CHUNK, client=None, progress: bool | Non
             parts.append(evaluate_chunk(p, a, b, into=whole))
             bar.update(b - a, "designs")
         bar.done(f"{p.size} designs")
+        from .variants import forget
+
+        forget()
         rest = merge(p, [{k: v for k, v in part.items() if k not in whole} for part in parts])
         return {**whole, **rest}
     else:

@@ -120,8 +120,6 @@ class ArrayBuilder:
             raise ValueError(f"not vectorised: {why}")
         self.machine, self.system, self.keys, self.rebuild = machine, system, tuple(keys), rebuild
         self._base = self._base_values(machine)
-        self.blocks: dict = {}
-        self.values: dict = {}
 
     # ------------------------------------------------------------------ which sweeps
     @staticmethod
@@ -191,6 +189,11 @@ class ArrayBuilder:
         ``overrides_of(j)`` gives design j's overrides (for the one-design path).  Emits the
         plausibility and validity warnings of the one-design path (one per kind, with a count).
         """
+        return self.build(values, overrides_of)[:3]
+
+    def build(self, values: Mapping[str, np.ndarray], overrides_of: Callable[[int], list]):
+        """(M, C, K, links): :meth:`matrices` and the links' 2x2 blocks with the varied values, for
+        :meth:`link_checks` of the same designs (no state is kept: a builder may serve several threads)."""
         N = len(next(iter(values.values())))
         vals = {k: np.asarray(values[k], dtype=float) for k in self.keys}
         for key in self.keys:
@@ -223,7 +226,6 @@ class ArrayBuilder:
             blocks["support"] = (_diag(k0.real), _diag(c))
         elif kinds.get("support") == "explicit" and any(k.startswith("support.") for k in self.keys):
             blocks["support"] = self._matrix_blocks("support", vals, N)
-        self.blocks, self.values, self.N = blocks, vals, N  # for link_checks of the same designs
         M, C, K = self._assemble(blocks, {"i": m_i, "o": m_o}, N)
         from ..checks import constant_systems_ok
 
@@ -232,7 +234,7 @@ class ArrayBuilder:
             self.rebuild(overrides_of(int(bad[0])))  # raises the InputError naming the field
             raise InputError("vary", dict(overrides_of(int(bad[0]))), "a variant with finite, representable matrices")
         self._warn(vals, N, overrides_of)
-        return M, C, K
+        return M, C, K, {"blocks": blocks, "values": vals}
 
     def _matrix_blocks(self, section: str, vals, N: int):
         base = getattr(self.machine, section)
@@ -284,10 +286,10 @@ class ArrayBuilder:
             return {("support", "strain")}
         return set()
 
-    def link_checks(self, deflection: Mapping[str, np.ndarray]) -> dict:
-        """The static checks of the links (:meth:`rbh.support.layer.Layer.static_report`) over the designs of the
-        last :meth:`matrices` call, from each link's deflection (N, 2) in m; warns (once, with a count) where the
-        design strain exceeds the allowable strain."""
+    def link_checks(self, deflection: Mapping[str, np.ndarray], links: Mapping) -> dict:
+        """The static checks of the links (:meth:`rbh.support.layer.Layer.static_report`) of the designs of a
+        :meth:`build` (``links``, its fourth value), from each link's deflection (N, 2) in m; warns (once, with a
+        count) where the design strain exceeds the allowable strain."""
         kind = _kinds(self.machine).get("support")
         out = {}
         if "support" not in deflection:
@@ -297,10 +299,10 @@ class ArrayBuilder:
         N = d.shape[0]
 
         def get(key):
-            return np.broadcast_to(self.values.get(key, self._base.get(key, np.nan)), (N,))
+            return np.broadcast_to(links["values"].get(key, self._base.get(key, np.nan)), (N,))
 
         if kind == "shear-pad":
-            Kb = np.broadcast_to(self.blocks["support"][0], (N, 2, 2))
+            Kb = np.broadcast_to(links["blocks"]["support"][0], (N, 2, 2))
             F = np.einsum("nij,nj->ni", Kb, d)
             strain = mag / get("support.thickness")
             allowable = float(self.machine.support.allowable_strain)
@@ -406,6 +408,11 @@ def _diag(k: np.ndarray) -> np.ndarray:
 
 #: The last plan and its builder: the chunks of one serial sweep share the base's validation (a plan is immutable).
 _LAST: list = [None, None]
+
+
+def forget() -> None:
+    """Drop the cached builder of the last plan (a large sweep's override lists are not kept alive)."""
+    _LAST[:] = [None, None]
 
 
 def builder_for(plan) -> "ArrayBuilder | None":
