@@ -22,6 +22,7 @@ from .plan import SweepPlan
 
 __all__ = ["allocate", "evaluate_chunk"]
 
+
 def evaluate_chunk(p: SweepPlan, start: int, stop: int, into: dict | None = None) -> dict[str, np.ndarray]:
     """Evaluate designs ``start .. stop - 1`` of a plan: arrays with the design axis first.
 
