@@ -315,3 +315,16 @@ def test_chunks_are_bounded_by_memory(monkeypatch):
     one = sweep_module.to_dataset(p, sweep_module.run(p, progress=False))
     xr = pytest.importorskip("xarray")
     xr.testing.assert_identical(whole, one)
+
+
+def test_undamped_peaks_are_the_grid_values():
+    f = np.linspace(0.0, 200.0, 2001)
+    ov = {"bearing.c": 0, "support.eta": 0}
+    ds = sweep("paper", {"support.thickness": np.array([2e-3, 3e-3])}, outputs=["peaks"], f_hz=f, overrides=ov,
+               progress=False)
+    for d, t in enumerate((2e-3, 3e-3)):
+        system = rbh.load_machine("paper", {**ov, "support.thickness": t}).system()
+        H = np.abs(batch.direct_receptance(*(a[None] for a in system.constant_matrices()), 2 * np.pi * f, [1], [3]))
+        k = int(np.argmax(H[0, :, 0, 0]))
+        assert ds.peak_f_hz.values[d, 0, 0] == f[k]  # on the grid, not refined onto the pole
+        assert _rel(ds.peak_amplitude_m_per_n.values[d, 0, 0], H[0, k, 0, 0]) < 1e-10

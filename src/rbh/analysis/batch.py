@@ -557,7 +557,8 @@ class BlockInverse:
     det : ndarray (N, 5)
         Coefficients of det(s), highest power first (a 1-DOF block padded with zeros).
     ok : ndarray (N,) of bool
-        All True (no expansion to distrust; for :func:`peaks`).
+        False for an undamped block (:func:`peaks` keeps the grid values there: the refined peak
+        would lie on a pole).
     """
 
     def __init__(self, num, det):
@@ -677,7 +678,11 @@ def block_inverse(M, C, K, in_idx: int, out_idx: int) -> BlockInverse | None:
         sign = 1.0 if i == o else -1.0
         j, k = (1 - i, 1 - i) if i == o else (o, i)  # adj of a 2x2: the other diagonal entry, or minus the entry
         num = sign * np.stack([Mb[:, j, k], Cb[:, j, k], Kb[:, j, k]], axis=1)
-    return BlockInverse(num, det)
+    out = BlockInverse(num, det)
+    # an undamped block has its poles on the axis: the refined peak would be round-off near a pole, so the
+    # grid value is kept (as with an expansion that is not ok)
+    out.ok = np.any(Cb != 0, axis=(1, 2))
+    return out
 
 
 def receptance_block(M, C, K, omega, in_idx: int, out_idx: int, out=None) -> np.ndarray | None:
