@@ -6,18 +6,24 @@ first axis is the design.  One design is the N = 1 case.  They are the
 numerical kernel of :func:`rbh.study.sweep.sweep`; nothing here knows about
 configurations, units or DOF names.
 
-Method (the same as the one-design analyses, eqs. 2-5 in first-order form):
+Method (the same equations as the one-design analyses, eqs. 2-5):
 
-* modes: one batched eigen-decomposition of the state matrices
-  A = [[0, I], [-M^-1 K, -M^-1 C]] of shape (N, 2n, 2n) (``numpy.linalg.eig``
-  broadcasts LAPACK's geev over the leading axis);
-* receptance: modal superposition H_jk(omega) = sum_r R_jkr / (i omega - lambda_r)
-  with residues from the same decomposition, evaluated pole by pole over
-  chunks of designs (memory bounded by ``max_bytes``) and checked against a
-  batched direct solve of D(omega) at three frequencies per design; a design
-  that fails the check (ill-conditioned eigenvectors) is solved directly;
-* peaks: local maxima of |H| on the grid, refined by bisection on the sign of
-  d|H|^2/domega, evaluated analytically from the poles and residues;
+* modes: the poles of every group of DOFs that no design couples
+  (:func:`blocks`; x and y of an isotropic model are two).  Groups of 1 or 2
+  DOFs: the roots of det(M s^2 + C s + K) in closed form, polished by Newton
+  and checked (:func:`block_poles`; a design that fails the check is
+  decomposed by ``numpy.linalg.eigvals``); larger groups: a batched
+  ``eigvals`` of the state matrices A = [[0, I], [-M^-1 K, -M^-1 C]];
+* receptance of a pair whose input lies in a group of <= 2 DOFs: the
+  closed-form inverse H = adj(D)_oi / det D (:class:`BlockInverse`, a direct
+  solve in a few real operations per point); otherwise modal superposition
+  H_jk(omega) = sum_r R_jkr / (i omega - lambda_r) with residues from a
+  batched eigen-decomposition (:class:`Expansion`), evaluated over chunks of
+  designs and checked against a batched direct solve of D(omega) at three
+  frequencies per design; a design that fails the check (ill-conditioned
+  eigenvectors) is solved directly;
+* peaks: local maxima of |H| on the grid, refined by a bracketed regula falsi
+  on d|H|^2/domega evaluated analytically (closed form, or poles and residues);
 * static: a batched solve of K(0) q = f.
 """
 
@@ -28,7 +34,20 @@ import numpy as np
 from ..errors import InputError
 from ..system import coupled_groups
 
-__all__ = ["Expansion", "direct_receptance", "expansion", "modes", "peaks", "static_deflection", "state_matrices"]
+__all__ = [
+    "BlockInverse",
+    "Expansion",
+    "block_inverse",
+    "block_poles",
+    "direct_receptance",
+    "expansion",
+    "modes",
+    "peaks",
+    "receptance_block",
+    "receptance_squared",
+    "static_deflection",
+    "state_matrices",
+]
 
 #: Relative agreement of the modal expansion with the direct solve at the check frequencies.
 SELF_CHECK_RTOL = 1e-9
@@ -116,8 +135,127 @@ def modes(M, C, K, cache=None) -> dict:
     M, C, K = _stack(M, C, K)
     if np.iscomplexobj(K) or np.iscomplexobj(C):
         raise ValueError("modes() needs real K and C (hysteretic damping: use rbh.modal per design)")
-    lam = np.concatenate([_block_eig(M, C, K, b, cache)[0] for b in blocks(M, C, K)], axis=1)
+    parts = []
+    for b in blocks(M, C, K):
+        key = tuple(b)
+        if cache is not None and key in cache:
+            parts.append(cache[key][0])  # the eigenvalues of a decomposition the FRF already made
+        elif len(b) <= 2:
+            ix = np.ix_(range(M.shape[0]), b, b)
+            parts.append(block_poles(M[ix], C[ix], K[ix]))
+        else:
+            ix = np.ix_(range(M.shape[0]), b, b)
+            parts.append(np.linalg.eigvals(state_matrices(M[ix], C[ix], K[ix])))
+    lam = np.concatenate(parts, axis=1)
     return _modes_from(lam, M.shape[1])
+
+
+#: Newton steps that polish the closed-form roots of a block's characteristic polynomial.
+POLISH_STEPS = 2
+
+#: Largest relative last Newton step (and smallest relative root separation) for a closed-form root to be
+#: kept; designs outside fall back to ``numpy.linalg.eigvals`` of the state matrix.
+POLISH_RTOL = 1e-12
+
+
+def _char_poly(M, C, K) -> np.ndarray:
+    """Coefficients (N, 2n + 1), highest power first, of det(M s^2 + C s + K) for n = 1 or 2."""
+    n = M.shape[1]
+    q = np.stack([M, C, K], axis=-1)  # (N, n, n, 3): entry polynomials in s, highest power first
+    if n == 1:
+        return q[:, 0, 0]
+
+    def mul(a, b):  # product of quadratics (N, 3) x (N, 3) -> (N, 5)
+        out = np.zeros(a.shape[:-1] + (5,))
+        for i in range(3):
+            out[..., i : i + 3] += a[..., i, None] * b
+        return out
+
+    return mul(q[:, 0, 0], q[:, 1, 1]) - mul(q[:, 0, 1], q[:, 1, 0])
+
+
+def _quartic_roots(c: np.ndarray) -> np.ndarray:
+    """All roots (N, 4) of monic quartics s^4 + c1 s^3 + c2 s^2 + c3 s + c4 (Ferrari; complex arithmetic)."""
+    b, cc, d, e = (c[:, j].astype(complex) for j in range(1, 5))
+    # depressed quartic y^4 + p y^2 + q y + r, s = y - b/4
+    p = cc - 3 * b * b / 8
+    q = d - b * cc / 2 + b**3 / 8
+    r = e - b * d / 4 + b * b * cc / 16 - 3 * b**4 / 256
+    # resolvent cubic 8 m^3 + 8 p m^2 + (2 p^2 - 8 r) m - q^2 = 0, as m^3 + A m^2 + B m + Cc = 0
+    A, B, Cc = p, p * p / 4 - r, -q * q / 8
+    # its largest root by Cardano (m = t - A/3): t^3 + P t + Q = 0
+    P = B - A * A / 3
+    Q = 2 * A**3 / 27 - A * B / 3 + Cc
+    disc = np.sqrt(Q * Q / 4 + P**3 / 27)
+    u3 = np.where(np.abs(-Q / 2 + disc) >= np.abs(-Q / 2 - disc), -Q / 2 + disc, -Q / 2 - disc)
+    u = u3 ** (1 / 3)
+    w = np.exp(2j * np.pi / 3)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cand = np.stack([u * w**k - np.where(u != 0, P / (3 * u * w**k), 0) for k in range(3)], axis=1) - A[:, None] / 3
+    m = np.take_along_axis(cand, np.argmax(np.abs(cand), axis=1)[:, None], axis=1)[:, 0]
+    s2m = np.sqrt(2 * m)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        half = np.where(s2m != 0, q / (2 * s2m), 0)
+    roots = []
+    for sign in (1, -1):
+        # y^2 + sign s2m y + (p/2 + m - sign half) = 0
+        bb, c0 = sign * s2m, p / 2 + m - sign * half
+        dq = np.sqrt(bb * bb - 4 * c0)
+        roots += [(-bb + dq) / 2, (-bb - dq) / 2]
+    return np.stack(roots, axis=1) - b[:, None] / 4
+
+
+def block_poles(M, C, K) -> np.ndarray:
+    """Poles (N, 2n) of blocks of n = 1 or 2 DOFs with real constant M, C, K: exact, without eig.
+
+    The poles are the roots of det(M s^2 + C s + K), a quadratic or quartic
+    with real coefficients (eqs. 2-5 of one direction).  Scaled by
+    omega_0 = sqrt(tr K / tr M) so that its coefficients are O(1), the
+    quartic is solved in closed form (Ferrari) and each root polished by
+    Newton's method on the polynomial; a design whose polished roots are not
+    converged to :data:`POLISH_RTOL` or lie closer together than that (a
+    double root, where Newton converges slowly) is decomposed by
+    ``numpy.linalg.eigvals`` of its state matrix instead.  The result equals
+    the eigenvalues of the state matrix A (tests/test_sweep.py compares them
+    with ``numpy.linalg.eig``).
+    """
+    M, C, K = _stack(M, C, K)
+    N, n, _ = M.shape
+    with np.errstate(all="ignore"):
+        w0 = np.sqrt(np.abs(np.trace(K, axis1=1, axis2=2) / np.trace(M, axis1=1, axis2=2)))
+        w0 = np.where(np.isfinite(w0) & (w0 > 0), w0, 1.0)
+        # scaled pencil: M z^2 + (C / w0) z + K / w0^2 with s = w0 z
+        coef = _char_poly(M, C / w0[:, None, None], K / w0[:, None, None] ** 2)
+        coef = coef / coef[:, :1]
+        if n == 1:
+            disc = np.sqrt((coef[:, 1] ** 2 - 4 * coef[:, 2]).astype(complex))
+            z = np.stack([(-coef[:, 1] + disc) / 2, (-coef[:, 1] - disc) / 2], axis=1)
+        else:
+            z = _quartic_roots(coef)
+        deg = 2 * n
+        dcoef = coef[:, :-1] * np.arange(deg, 0, -1)
+        step = np.zeros_like(z)
+        for _ in range(POLISH_STEPS):
+            pv = np.zeros_like(z) + coef[:, :1]
+            dv = np.zeros_like(z) + dcoef[:, :1]
+            for j in range(1, deg + 1):
+                pv = pv * z + coef[:, j, None]
+                if j < deg:
+                    dv = dv * z + dcoef[:, j, None]
+            step = np.where(dv != 0, pv / dv, 0)
+            z = z - step
+        # squared magnitudes (no square roots); the scaled roots are O(1), size >= 1
+        size2 = np.maximum(z.real**2 + z.imag**2, 1.0)
+        ok = np.all(np.isfinite(z), axis=1) & np.all(step.real**2 + step.imag**2 <= POLISH_RTOL**2 * size2, axis=1)
+        for a in range(deg):
+            for b in range(a + 1, deg):
+                dz = z[:, a] - z[:, b]
+                ok &= dz.real**2 + dz.imag**2 > 1e-12 * np.maximum(size2[:, a], size2[:, b])
+    lam = z * w0[:, None]
+    bad = np.flatnonzero(~ok)
+    if bad.size:
+        lam[bad] = np.linalg.eigvals(state_matrices(M[bad], C[bad], K[bad]))
+    return lam
 
 
 def _modes_from(lam, n) -> dict:
@@ -277,6 +415,18 @@ class Expansion:
             H[c0:c1].real = Hr
             H[c0:c1].imag = Hi
 
+    def candidate(self, d_idx, o_idx, i_idx):
+        """``w -> (H, dH/domega)`` of entries (design, output, input) at one frequency each (for :func:`peaks`)."""
+        Rp = self.R[d_idx, :, o_idx, i_idx]  # (P, 2n)
+        lam = self.lam[d_idx]
+
+        def h_dh(w):
+            s = 1j * w
+            g = 1.0 / (s[:, None] - lam)
+            return np.sum(Rp * g, axis=1), np.sum(-1j * Rp * g * g, axis=1)
+
+        return h_dh
+
     def derivative(self, omega) -> tuple[np.ndarray, np.ndarray]:
         """H and dH/domega at one frequency per design, omega (N, k): both (N, k, nout, nin)."""
         s = 1j * np.asarray(omega, dtype=float)
@@ -386,22 +536,191 @@ def _direct_per_design(M, C, K, omega, in_idx, out_idx) -> np.ndarray:
     return X[:, :, out_idx, :]
 
 
-def peaks(exp: Expansion, f_hz: np.ndarray, H: np.ndarray, max_peaks: int, iterations: int = 60) -> dict:
+#: Designs per block of the closed-form |H|^2 (temporaries of rows x frequencies stay in cache).
+MAG_ROWS = 16
+
+
+class BlockInverse:
+    """H_out,in of N designs as the rational function adj(D)_oi / det D of the input's 1- or 2-DOF block.
+
+    D(s) = M s^2 + C s + K of the DOFs coupled to the input
+    (:func:`blocks`): H = num(s) / det(s) with num a quadratic (an entry of
+    D, signed) and det a quartic (or quadratic) with real coefficients.  At
+    s = i omega both split into real polynomials in omega^2, so that |H|^2 or
+    H cost a few real operations per point and no decomposition.  This is
+    the direct solve of :func:`direct_receptance` in closed form, exact.
+
+    Attributes
+    ----------
+    num : ndarray (N, 3)
+        Coefficients of num(s), highest power first.
+    det : ndarray (N, 5)
+        Coefficients of det(s), highest power first (a 1-DOF block padded with zeros).
+    ok : ndarray (N,) of bool
+        False for an undamped block (:func:`peaks` keeps the grid values there: the refined peak
+        would lie on a pole).
+    """
+
+    def __init__(self, num, det):
+        self.num, self.det = num, det
+        self.ok = np.ones(num.shape[0], dtype=bool)
+
+    def _grid(self, omega, out, squared):
+        N = self.num.shape[0]
+        w = np.asarray(omega, dtype=float)[None, :]
+        nf = w.shape[1]
+        w2 = w * w
+        w4 = w2 * w2
+        if out is None:
+            out = np.empty((N, nf), dtype=float if squared else complex)
+        # scratch rows reused for every block: temporaries of this size would each be a fresh mmap
+        dr, di, nr, ni, t, u = (np.empty((MAG_ROWS, nf)) for _ in range(6))
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            for a in range(0, N, MAG_ROWS):
+                b = min(N, a + MAG_ROWS)
+                k = b - a
+                DR, DI, NR, NI, T, U = dr[:k], di[:k], nr[:k], ni[:k], t[:k], u[:k]
+                c0, c1, c2, c3, c4 = (self.det[a:b, p, None] for p in range(5))
+                n2, n1, n0 = (self.num[a:b, p, None] for p in range(3))
+                # at s = i w: det = (c0 w^4 - c2 w^2 + c4) + i w (c3 - c1 w^2), num = (n0 - n2 w^2) + i n1 w
+                np.multiply(c0, w4, out=DR)
+                np.multiply(c2, w2, out=T)
+                DR -= T
+                DR += c4
+                np.multiply(c1, w2, out=DI)
+                np.subtract(c3, DI, out=DI)
+                DI *= w
+                np.multiply(n2, w2, out=NR)
+                np.subtract(n0, NR, out=NR)
+                np.multiply(n1, w, out=NI)
+                if squared:
+                    NR *= NR
+                    NI *= NI
+                    NR += NI
+                    DR *= DR
+                    DI *= DI
+                    DR += DI
+                    np.divide(NR, DR, out=out[a:b])
+                    continue
+                # H = num conj(det) / |det|^2 in real arithmetic, into the real and imaginary parts
+                o = out[a:b]
+                np.multiply(DR, DR, out=T)
+                np.multiply(DI, DI, out=U)
+                T += U
+                np.reciprocal(T, out=T)
+                np.multiply(NR, DR, out=U)
+                np.multiply(NI, DI, out=o.imag)  # o.imag as scratch before its own value
+                U += o.imag
+                U *= T
+                NI *= DR
+                NR *= DI
+                NI -= NR
+                NI *= T
+                o.real = U
+                o.imag = NI
+        return out
+
+    def __call__(self, omega, out=None) -> np.ndarray:
+        """H at ``omega`` (rad/s, (nf,)): (N, nf) complex, written into ``out`` when given."""
+        return self._grid(omega, out, squared=False)
+
+    def squared(self, omega, out=None) -> np.ndarray:
+        """|H|^2 at ``omega`` (rad/s, (nf,)): (N, nf)."""
+        return self._grid(omega, out, squared=True)
+
+    def candidate(self, d_idx, o_idx=None, i_idx=None):
+        """``w -> (H, dH/domega)`` at one frequency per entry of ``d_idx`` (designs), for :func:`peaks`."""
+        n, c = self.num[d_idx], self.det[d_idx]
+
+        def h_dh(w):
+            s = 1j * w
+            nv = (n[:, 0] * s + n[:, 1]) * s + n[:, 2]
+            dn = 2 * n[:, 0] * s + n[:, 1]
+            dv = (((c[:, 0] * s + c[:, 1]) * s + c[:, 2]) * s + c[:, 3]) * s + c[:, 4]
+            dd = ((4 * c[:, 0] * s + 3 * c[:, 1]) * s + 2 * c[:, 2]) * s + c[:, 3]
+            h = nv / dv
+            return h, 1j * (dn * dv - nv * dd) / (dv * dv)
+
+        return h_dh
+
+
+class _Zero(BlockInverse):
+    """An output the input's block does not reach: H = 0 everywhere."""
+
+    def _grid(self, omega, out, squared):
+        N = self.num.shape[0]
+        if out is None:
+            out = np.empty((N, np.size(omega)), dtype=float if squared else complex)
+        out[...] = 0
+        return out
+
+
+def block_inverse(M, C, K, in_idx: int, out_idx: int) -> BlockInverse | None:
+    """The :class:`BlockInverse` of a DOF pair, or None when the input's block has more than 2 DOFs or M, C, K
+    are complex (then use :class:`Expansion`)."""
+    M, C, K = _stack(M, C, K)
+    if np.iscomplexobj(K) or np.iscomplexobj(C):
+        return None
+    group = next(b for b in blocks(M, C, K) if in_idx in b)
+    N = M.shape[0]
+    if out_idx not in group:
+        return _Zero(np.zeros((N, 3)), np.zeros((N, 5)))
+    if len(group) > 2:
+        return None
+    ix = np.ix_(range(N), group, group)
+    Mb, Cb, Kb = M[ix], C[ix], K[ix]
+    det = _char_poly(Mb, Cb, Kb)  # highest power first
+    if len(group) == 1:
+        num = np.stack([np.zeros(N), np.zeros(N), np.ones(N)], axis=1)
+        det = np.concatenate([np.zeros((N, 2)), det], axis=1)  # a quadratic in the quartic's form
+    else:
+        i, o = group.index(in_idx), group.index(out_idx)
+        sign = 1.0 if i == o else -1.0
+        j, k = (1 - i, 1 - i) if i == o else (o, i)  # adj of a 2x2: the other diagonal entry, or minus the entry
+        num = sign * np.stack([Mb[:, j, k], Cb[:, j, k], Kb[:, j, k]], axis=1)
+    out = BlockInverse(num, det)
+    # an undamped block has its poles on the axis: the refined peak would be round-off near a pole, so the
+    # grid value is kept (as with an expansion that is not ok)
+    out.ok = np.any(Cb != 0, axis=(1, 2))
+    return out
+
+
+def receptance_block(M, C, K, omega, in_idx: int, out_idx: int, out=None) -> np.ndarray | None:
+    """H_out,in(omega) of N designs by :class:`BlockInverse`: (N, nf) complex (into ``out`` when given), or None
+    where it does not apply."""
+    b = block_inverse(M, C, K, in_idx, out_idx)
+    return None if b is None else b(omega, out)
+
+
+def receptance_squared(M, C, K, omega, in_idx: int, out_idx: int) -> np.ndarray | None:
+    """|H_out,in(omega)|^2 of N designs by :class:`BlockInverse`: (N, nf), or None where it does not apply."""
+    b = block_inverse(M, C, K, in_idx, out_idx)
+    return None if b is None else b.squared(omega)
+
+
+def peaks(
+    exp: Expansion, f_hz: np.ndarray, H: np.ndarray | None, max_peaks: int, iterations: int = 60, squared=None
+) -> dict:
     """Resonance peaks of |H| per design and DOF pair, refined below the grid step.
 
     Parameters
     ----------
-    exp : Expansion
-        The poles and residues behind ``H``.
+    exp : Expansion or BlockInverse
+        The poles and residues behind ``H`` (or its closed form): anything with
+        ``candidate(d_idx, o_idx, i_idx)`` and ``ok``.
     f_hz : ndarray (nf,)
-    H : ndarray (N, nf, nout, nin)
-        ``exp`` evaluated on ``f_hz``.
+    H : ndarray (N, nf, nout, nin) or None
+        ``exp`` evaluated on ``f_hz`` (None: give ``squared``).
     max_peaks : int
         Room for peaks per pair (extra peaks beyond it are dropped, the
         lowest frequencies kept); missing ones are NaN.
     iterations : int
-        Bisection steps on the sign of d|H|^2/df (each halves the bracket
-        of two grid steps).
+        Most steps of the bracketed search for the zero of d|H|^2/domega
+        (regula falsi with the Illinois modification: superlinear, and the
+        bracket of two grid steps is never left).
+    squared : ndarray (N, nf), optional
+        Instead of ``H``: |H|^2 on the grid of one output/input pair (e.g.
+        :func:`receptance_squared`); the peaks are those of |H|.
 
     Returns
     -------
@@ -412,15 +731,21 @@ def peaks(exp: Expansion, f_hz: np.ndarray, H: np.ndarray, max_peaks: int, itera
         neighbour; it is refined inside its two neighbours, and the grid
         value is kept if the refinement does not exceed it.
     """
-    N, nf, nout, nin = H.shape
-    # one row per (design, output, input), frequency contiguous: the comparisons and nonzero run on 2-D data
-    mag = np.abs(H.transpose(0, 2, 3, 1)).reshape(N * nout * nin, nf)
+    if H is None:
+        N, nf = squared.shape
+        nout = nin = 1
+        mag = squared  # |H|^2: the same maxima as |H|; square roots only where a peak is kept
+    else:
+        N, nf, nout, nin = H.shape
+        # one row per (design, output, input), frequency contiguous: the comparisons and nonzero run on 2-D data
+        mag = np.abs(H.transpose(0, 2, 3, 1)).reshape(N * nout * nin, nf)
     interior = (mag[:, 1:-1] > mag[:, :-2]) & (mag[:, 1:-1] >= mag[:, 2:])  # (N nout nin, nf-2)
     f_out = np.full((N, nout, nin, max_peaks), np.nan)
     a_out = np.full((N, nout, nin, max_peaks), np.nan)
-    count = interior.sum(axis=1).reshape(N, nout, nin)
-    # one flat list of (design, grid index, pair) candidates, refined all together
-    row, k_idx = np.nonzero(interior)
+    # one flat list of (design, grid index, pair) candidates, refined all together (flat indices: one pass over
+    # the few True entries instead of a 2-D nonzero and a row sum)
+    row, k_idx = np.divmod(np.flatnonzero(interior), nf - 2)
+    count = np.bincount(row, minlength=N * nout * nin).reshape(N, nout, nin)
     d_idx, o_idx, i_idx = np.unravel_index(row, (N, nout, nin))
     k_idx = k_idx + 1
     rank = np.zeros(d_idx.size, dtype=int)
@@ -437,25 +762,37 @@ def peaks(exp: Expansion, f_hz: np.ndarray, H: np.ndarray, max_peaks: int, itera
     lo = 2 * np.pi * f_hz[k_idx - 1]
     hi = 2 * np.pi * f_hz[k_idx + 1]
     if d_idx.size:
-        Rp = exp.R[d_idx, :, o_idx, i_idx]  # (P, 2n)
-        lam = exp.lam[d_idx]
+        h_dh = exp.candidate(d_idx, o_idx, i_idx)
 
-        def h_dh(w):
-            s = 1j * w
-            g = 1.0 / (s[:, None] - lam)
-            h = np.sum(Rp * g, axis=1)
-            dh = np.sum(-1j * Rp * g * g, axis=1)
-            return h, dh
+        def slope(w):
+            h, dh = h_dh(w)
+            return (np.conj(h) * dh).real  # d|H|^2/dw / 2
 
-        for _ in range(iterations):
-            mid = 0.5 * (lo + hi)
-            h, dh = h_dh(mid)
-            rising = (np.conj(h) * dh).real > 0  # d|H|^2/dw = 2 Re(conj(H) dH/dw)
-            lo = np.where(rising, mid, lo)
-            hi = np.where(rising, hi, mid)
+        g_lo, g_hi = slope(lo), slope(hi)
+        # a zero of the slope inside the bracket (rising at lo, falling at hi); where the grid point itself is the
+        # top (no sign change) the search ends at a bracket end and the grid value is kept below
         w_best = 0.5 * (lo + hi)
+        side = np.zeros(lo.size, dtype=int)
+        frozen = np.zeros(lo.size, dtype=bool)  # converged candidates stop moving: a result is its own, not its chunk's
+        for _ in range(iterations):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                x = hi - g_hi * (hi - lo) / (g_hi - g_lo)
+            x = np.where(np.isfinite(x) & (x > lo) & (x < hi), x, 0.5 * (lo + hi))
+            x = np.where(frozen, w_best, x)
+            gx = slope(x)
+            rising = gx > 0
+            # Illinois: halve the stale end's slope when the same end is kept twice (superlinear, bracketed)
+            g_hi = np.where(rising & (side == 1), 0.5 * g_hi, g_hi)
+            g_lo = np.where(~rising & (side == -1), 0.5 * g_lo, g_lo)
+            lo, g_lo = np.where(rising, x, lo), np.where(rising, gx, g_lo)
+            hi, g_hi = np.where(rising, hi, x), np.where(rising, g_hi, gx)
+            side = np.where(rising, 1, -1)
+            frozen |= (np.abs(x - w_best) <= 4 * np.finfo(float).eps * x) | (gx == 0)
+            w_best = x
+            if np.all(frozen):
+                break
         a_best = np.abs(h_dh(w_best)[0])
-        grid_a = mag[row[keep], k_idx]
+        grid_a = mag[row[keep], k_idx] if H is not None else np.sqrt(mag[row[keep], k_idx])
         better = a_best >= grid_a
         f_val = np.where(better, w_best / (2 * np.pi), f_hz[k_idx])
         a_val = np.where(better, a_best, grid_a)
