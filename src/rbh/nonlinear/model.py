@@ -12,6 +12,26 @@ force of :class:`rbh.nonlinear.contact.HertzContact`, ``f_s`` the static load
 Q and ``f(t)`` the unbalance (m_u e Omega^2 rotating with the shaft) and the
 ``[[forcing]]`` harmonic forces.
 
+With ``[model] dofs = "extended"`` (:mod:`rbh.extended`: the ball set r and
+the cage c are their own masses) the bearing's contacts are where that model
+puts the bearing stiffness: the ``inner-contact`` link i-r and the
+``outer-contact`` link r-o become two sets of Z Hertzian contacts
+(:class:`ContactLink`), the inner raceway contacts and the outer raceway
+contacts of the same elements, in series through the ball set:
+
+.. math::
+
+    M \\ddot q + C \\dot q + K q + \\sum_l B_l^T F_l(B_l q, \\theta_c(t)) = f_s + f(t) ,
+
+with ``F_l`` the contact law of the bearing scaled to the link's share s_l
+of the bearing's compliance (s for the inner contacts, 1 - s for the outer
+ones): ``K_n,l = K_n / s_l^n`` and clearance ``s_l c_r``.  For a massless ball
+set the two sets in series are exactly the bearing's law ``F(q_i - q_o)``
+(each element carries the same load through both contacts, deflected in
+the ratio s : 1 - s), which is how the linear extended model splits K_b.  The
+cage coupling r-c, the contacts' damping C_b / s, C_b / (1 - s) and the
+support stay linear.  See ``docs/nonlinear.md``.
+
 How the cage angle ``theta_c`` enters is the *contact mode*:
 
 ``frozen``
@@ -32,6 +52,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Callable
 
 import numpy as np
@@ -42,7 +63,51 @@ from ..system import Coefficient2x2, Link, System, dof_names
 from .contact import HertzContact
 from .settings import MODES, NonlinearSettings
 
-__all__ = ["NonlinearModel", "build_model"]
+__all__ = ["ContactLink", "NonlinearModel", "build_model"]
+
+
+@dataclass(frozen=True)
+class ContactLink:
+    """One set of the bearing's Z Hertzian contacts between two nodes.
+
+    Attributes
+    ----------
+    name : str
+        The link of the linear System whose stiffness these contacts replace
+        (``"bearing"``; ``"inner-contact"``, ``"outer-contact"`` in the
+        extended model).
+    B : ndarray (2, n)
+        The link's deflection ``d_l = B q`` (m): node a minus node b.
+    share : float
+        Share s_l of the bearing's compliance at this link (1: the whole
+        bearing).  The links of a bearing are in series and their shares sum
+        to 1.
+    nodes : tuple of str
+        (a, b), for reports.
+    """
+
+    name: str
+    B: np.ndarray
+    share: float = 1.0
+    nodes: tuple = ()
+
+    def contact(self, bearing: HertzContact) -> HertzContact:
+        """The link's contact law: the bearing's ``bearing`` scaled to the share s_l.
+
+        ``K_n / s_l^n`` and clearance ``s_l c_r``: at a deflection ``s_l d``
+        the link carries exactly the force the whole bearing carries at ``d``,
+        and its tangent stiffness is the bearing's over s_l (the linear
+        extended model's K_b / s).
+        """
+        s = self.share
+        if s == 1.0:
+            return bearing
+        return replace(
+            bearing,
+            K_n=bearing.K_n / s**bearing.exponent,
+            radial_clearance=s * bearing.radial_clearance,
+            source=f"{self.name}: share {s:.6g} of the bearing's compliance ({bearing.source})",
+        )
 
 
 @dataclass(frozen=True)
@@ -57,8 +122,12 @@ class NonlinearModel:
         Linear mass (kg), viscous damping (N s/m) and stiffness (N/m) of
         everything except the bearing contacts.
     B : ndarray (2, n)
-        Relative ring displacement ``d = B q`` (m) the contacts see.
+        Relative ring displacement ``d = B q = q_i - q_o`` (m): the
+        deflection of the whole bearing (the contacts see it directly in the
+        4-DOF model; in the extended model it is the sum of the deflections
+        of the contact links in series).
     contact : HertzContact
+        The bearing's contact law (inner and outer contacts in series).
     static_force : ndarray (n,)
         The static load (N).
     unbalance : ndarray (n,) complex
@@ -74,6 +143,8 @@ class NonlinearModel:
     linear_system : System
         The core system without the bearing stiffness (provenance).
     info : dict
+    contact_links : tuple of ContactLink
+        Where the contacts act.  Empty: one set at ``B`` (the 4-DOF model).
     """
 
     dofs: tuple
@@ -91,10 +162,22 @@ class NonlinearModel:
     linear_system: System | None = field(default=None, repr=False)
     bearing_damping: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))
     info: dict = field(default_factory=dict)
+    contact_links: tuple = ()
 
     @property
     def n(self) -> int:
         return len(self.dofs)
+
+    @property
+    def links(self) -> tuple:
+        """The :class:`ContactLink` s of the model (one, the bearing, in the 4-DOF model)."""
+        return self.contact_links or (ContactLink("bearing", self.B, 1.0),)
+
+    @cached_property
+    def link_contacts(self) -> tuple:
+        """(B_l, contact law of link l) per link; derived from :attr:`contact`, so that ``replace(model,
+        contact=...)`` changes every link."""
+        return tuple((link.B, link.contact(self.contact)) for link in self.links)
 
     def with_mode(self, mode: str) -> "NonlinearModel":
         if mode not in MODES:
@@ -116,13 +199,43 @@ class NonlinearModel:
         """
         mode = mode or self.mode
         q = np.asarray(q, dtype=float)
-        d = q @ self.B.T
+        theta = self.cage_angle if cage_angle is None else cage_angle
+        f = K = 0.0
+        for B, c in self.link_contacts:
+            F, Kb = self._law(c, q @ B.T, mode, theta)
+            f = f + F @ B
+            K = K + B.T @ Kb @ B
+        return f, K
+
+    @staticmethod
+    def _law(c: HertzContact, d, mode: str, theta):
+        """Force (..., 2) and tangent stiffness (..., 2, 2) of the contact set ``c`` at deflections ``d``."""
         if mode == "cage-averaged":  # the average over a ball pass does not depend on the cage angle
-            F, Kb = self.contact.averaged_force_and_stiffness(d[..., 0], d[..., 1])
-        else:
-            theta = self.cage_angle if cage_angle is None else cage_angle
-            F, Kb = self.contact.force_and_stiffness(d[..., 0], d[..., 1], theta)
-        return F @ self.B, self.B.T @ Kb @ self.B
+            return c.averaged_force_and_stiffness(d[..., 0], d[..., 1])
+        return c.force_and_stiffness(d[..., 0], d[..., 1], theta)
+
+    def link_tangents(self, q0, mode: str | None = None) -> dict:
+        """Tangent stiffness (2, 2) in N/m of each contact link at ``q0``, by link name."""
+        mode = mode or self.mode
+        if mode == "rotating-cage":
+            mode = "cage-averaged"
+        q0 = np.asarray(q0, dtype=float)
+        return {
+            link.name: self._law(c, B @ q0, mode, self.cage_angle)[1]
+            for link, (B, c) in zip(self.links, self.link_contacts)
+        }
+
+    def loaded_elements(self, q, cage_angle=None) -> np.ndarray:
+        """Elements (...,) in contact in every contact link: those through which the load passes."""
+        q = np.asarray(q, dtype=float)
+        theta = np.asarray(self.cage_angle if cage_angle is None else cage_angle, dtype=float)
+        loaded = None
+        for B, c in self.link_contacts:
+            d = q @ B.T
+            th = theta[..., None] + c.element_offsets
+            on = d[..., 0:1] * np.cos(th) + d[..., 1:2] * np.sin(th) > c.radial_clearance
+            loaded = on if loaded is None else loaded & on
+        return np.sum(loaded, axis=-1)
 
     def cage_speed_ratio(self, field_name: str = "nonlinear.cage_speed_ratio") -> float:
         r = self.contact.cage_speed_ratio
@@ -252,38 +365,63 @@ class NonlinearModel:
 
         s = brentq(along, lo, hi, xtol=1e-15, rtol=1e-13)
         d0 = s * e
-        if mode == "cage-averaged":
-            F0, K0 = c.averaged_force_and_stiffness(d0[0], d0[1])
-        else:
-            F0, K0 = c.force_and_stiffness(d0[0], d0[1], self.cage_angle)
-        J = self.K + self.B.T @ K0 @ self.B
-        rhs = fs - self.B.T @ F0 + self.B.T @ K0 @ d0
+        # every contact link at its share of the bearing's deflection carries the bearing's force there
+        # (exact for links in series with the clearance split like the compliance): one linearised solve
+        J, rhs = self.K.copy(), fs.copy()
+        mode_ = "cage-averaged" if mode == "cage-averaged" else "frozen"
+        for link, (B, cl) in zip(self.links, self.link_contacts):
+            dl = link.share * d0
+            Fl, Kl = self._law(cl, dl, mode_, self.cage_angle)
+            J += B.T @ Kl @ B
+            rhs += -B.T @ Fl + B.T @ Kl @ dl
         return np.linalg.lstsq(J, rhs, rcond=None)[0]
 
     def tangent_stiffness(self, q0=None, mode: str | None = None) -> np.ndarray:
-        """Bearing tangent stiffness dF_c/dd (2, 2) in N/m at ``q0`` (default: static equilibrium)."""
+        """Bearing tangent stiffness dF_c/dd (2, 2) in N/m at ``q0`` (default: static equilibrium).
+
+        ``d = B q`` is the rings' relative displacement.  With several contact
+        links in series (the extended model) it is their series stiffness:
+        the contacts' stiffness condensed onto the rings' DOFs with the inner
+        nodes (the ball set) free of inertia — what the 4-DOF model's K_b is.
+        """
         mode = mode or self.mode
         if mode == "rotating-cage":
             mode = "cage-averaged"
         q0 = self.static_equilibrium(mode) if q0 is None else np.asarray(q0, dtype=float)
-        d = self.B @ q0
-        if mode == "cage-averaged":
-            return self.contact.averaged_force_and_stiffness(d[0], d[1])[1]
-        return self.contact.force_and_stiffness(d[0], d[1], self.cage_angle)[1]
+        if len(self.links) == 1 and self.links[0].share == 1.0:
+            B, c = self.link_contacts[0]
+            return self._law(c, B @ q0, mode, self.cage_angle)[1]
+        Kc = self.bearing(q0, mode=mode)[1]
+        ring = np.flatnonzero(np.any(self.B != 0, axis=0))
+        inner = np.setdiff1d(np.flatnonzero(sum(np.any(B != 0, axis=0) for B, _ in self.link_contacts)), ring)
+        Kaa = Kc[np.ix_(ring, ring)]
+        if inner.size:
+            Kab, Kbb = Kc[np.ix_(ring, inner)], Kc[np.ix_(inner, inner)]
+            Kaa = Kaa - Kab @ np.linalg.pinv(Kbb) @ Kab.T
+        Ba = self.B[:, ring]
+        G = np.linalg.inv(Ba @ Ba.T)  # B_a^T K_t B_a = K_aa: K_t = G B_a K_aa B_a^T G
+        return G @ Ba @ Kaa @ Ba.T @ G
 
     def linearized_system(self, q0=None, mode: str | None = None) -> System:
-        """The core linear :class:`System` with K_b = the contact tangent stiffness at ``q0``."""
+        """The core linear :class:`System` with each contact link's stiffness = its tangent stiffness at ``q0``.
+
+        The 4-DOF model: K_b = the contacts' tangent stiffness; the extended
+        model: K_ir and K_ro = the tangent stiffnesses of the inner and the
+        outer contacts.
+        """
         if self.linear_system is None:
             raise ValueError("this model was not built from a core System")
-        Kt = self.tangent_stiffness(q0, mode)
+        mode_ = mode or self.mode
+        q0 = self.static_equilibrium(mode_) if q0 is None else np.asarray(q0, dtype=float)
+        tangents = self.link_tangents(q0, mode_)
         base = self.linear_system
         links = []
         for link in base.links:
-            if link.name == "bearing":
+            if link.name in tangents:
                 # replace(), not Link(...): the bearing's static law, report and info stay with the link
                 link = replace(
                     link,
-                    stiffness=Coefficient2x2(constant=Kt, description="tangent stiffness of the contacts"),
+                    stiffness=Coefficient2x2(constant=tangents[link.name], description="tangent stiffness of the contacts"),
                     info={**link.info, "linearised": "tangent stiffness of the Hertz contacts"},
                 )
             links.append(link)
@@ -325,8 +463,66 @@ class NonlinearModel:
         integrators that call it thousands of times (the shooting).
         """
         mode = mode or self.mode
-        c = self.contact
-        B, BT = self.B, self.B.T
+        contacts = self.link_contacts
+        if len(contacts) == 1:
+            return self._pointwise_link(*contacts[0], mode, subharmonic)
+        if mode == "cage-averaged":
+            parts = [self._pointwise_link(B, c, mode, subharmonic) for B, c in contacts]
+
+            def g1(q, tau):
+                f, K = parts[0](q, tau)
+                for part in parts[1:]:
+                    f2, K2 = part(q, tau)
+                    f, K = f + f2, K + K2
+                return f, K
+
+            return g1
+        return self._pointwise_links(mode, subharmonic)
+
+    def _pointwise_links(self, mode: str, subharmonic: int) -> Callable:
+        """The lean law of several contact links at one cage angle, evaluated together (L links x Z elements).
+
+        The links share the elements (the same angles, exponent and contact
+        angle) and differ in K_n and clearance.  The approach of element j in
+        link l is ``u = P q`` with ``P = cos(theta_j) B_l[0] + sin(theta_j)
+        B_l[1]`` (L Z, n), so the force is ``P^T Q(u)`` and the stiffness
+        ``P^T diag(k(u)) P``: a few array operations for all L Z contacts,
+        since the per-call overhead, not the arithmetic, is what the
+        shooting pays for.
+        """
+        contacts = self.link_contacts
+        c0 = self.contact
+        Bs = np.stack([B for B, _ in contacts])  # (L, 2, n)
+        L, _, n_dof = Bs.shape
+        Z = c0.Z
+        ca = math.cos(c0.contact_angle)
+        n = c0.exponent
+        kf = np.repeat([c.K_n * ca for _, c in contacts], Z)
+        kk = n * kf * ca
+        cr = np.repeat([c.radial_clearance for _, c in contacts], Z)
+        tol = 1e-12 * np.max(np.abs(cr))
+        offsets = c0.element_offsets
+
+        def projection(theta):
+            cs, sn = np.cos(theta + offsets), np.sin(theta + offsets)
+            return (cs[None, :, None] * Bs[:, None, 0, :] + sn[None, :, None] * Bs[:, None, 1, :]).reshape(L * Z, n_dof)
+
+        P0 = projection(self.cage_angle)
+
+        def g1(q, tau):
+            P = projection(self.cage_angle + subharmonic * tau / Z) if mode == "rotating-cage" else P0
+            u = P @ q
+            raw = u - cr
+            eps = 1e-12 * np.max(np.abs(u)) + tol  # round-off of a touching element is not a contact
+            delta = np.where(raw > eps, raw, 0.0) * ca
+            p = np.sqrt(delta) if n == 1.5 else (np.where(delta > 0, 1.0, 0.0) if n == 1.0 else delta ** (n - 1.0))
+            return (kf * delta * p) @ P, (P.T * (kk * p)) @ P
+
+        return g1
+
+    def _pointwise_link(self, B: np.ndarray, c: HertzContact, mode: str, subharmonic: int) -> Callable:
+        """The lean law of one contact link (see :meth:`pointwise_nonlinearity`)."""
+        BT = B.T
         if mode == "cage-averaged":
 
             def g1(q, tau):
@@ -363,30 +559,29 @@ class NonlinearModel:
     def periodic_switching(self, mode: str | None = None, subharmonic: int = 1) -> Callable:
         """``gaps(q (N, n), tau (N,)) -> (N, k)``: the contact gaps (m) whose sign changes are contact changes.
 
-        Frozen and rotating cage: the approach ``u_j - c_r`` of each element
-        (k = Z); cage-averaged: ``|d| - |c_r|`` (contact onset with clearance,
-        loss of full contact with preload; k = 1).
+        Frozen and rotating cage: the approach ``u_j - c_l`` of each element
+        in each contact link (k = Z per link); cage-averaged: ``|d_l| - |c_l|``
+        per link (contact onset with clearance, loss of full contact with
+        preload; k = 1 per link).
         """
         mode = mode or self.mode
-        c = self.contact
-        B = self.B
-        Z = c.Z
-
-        if mode == "cage-averaged":
-
-            def gaps(q, tau):
-                d = np.asarray(q) @ B.T
-                return (np.hypot(d[..., 0], d[..., 1]) - abs(c.radial_clearance))[..., None]
-
-            return gaps
+        contacts = self.link_contacts
+        Z = self.contact.Z
 
         def gaps(q, tau):
-            d = np.asarray(q) @ B.T
-            theta = self.cage_angle
-            if mode == "rotating-cage":
-                theta = theta + subharmonic * np.asarray(tau, dtype=float) / Z
-            th = np.asarray(theta)[..., None] + c.element_offsets
-            return d[..., 0:1] * np.cos(th) + d[..., 1:2] * np.sin(th) - c.radial_clearance
+            q = np.asarray(q)
+            out = []
+            for B, c in contacts:
+                d = q @ B.T
+                if mode == "cage-averaged":
+                    out.append((np.hypot(d[..., 0], d[..., 1]) - abs(c.radial_clearance))[..., None])
+                    continue
+                theta = self.cage_angle
+                if mode == "rotating-cage":
+                    theta = theta + subharmonic * np.asarray(tau, dtype=float) / Z
+                th = np.asarray(theta)[..., None] + c.element_offsets
+                out.append(d[..., 0:1] * np.cos(th) + d[..., 1:2] * np.sin(th) - c.radial_clearance)
+            return out[0] if len(out) == 1 else np.concatenate(out, axis=-1)
 
         return gaps
 
@@ -416,6 +611,17 @@ class NonlinearModel:
             "mode": self.mode,
             "dofs": list(self.dofs),
             "contact": self.contact.describe(),
+            "contact_links": [
+                {
+                    "link": link.name,
+                    "nodes": list(link.nodes),
+                    "compliance_share": link.share,
+                    "K_n": c.K_n,
+                    "K_n_unit": f"N/m^{c.exponent:g}",
+                    "radial_clearance_m": c.radial_clearance,
+                }
+                for link, (_, c) in zip(self.links, self.link_contacts)
+            ],
             "cage_angle_deg": math.degrees(self.cage_angle),
         }
         d.update(self.info)
@@ -466,8 +672,58 @@ def _constant_matrices(system: System, settings: NonlinearSettings):
     return Kw.real, Cw.real + Kw.imag / w, settings.linearize_at_hz
 
 
+#: links of the extended model (:mod:`rbh.extended`) that split the bearing, and their share of its
+#: compliance as a function of the inner share s (their info ``inner_share``)
+_SPLIT_LINKS = {"inner-contact": lambda s: s, "outer-contact": lambda s: 1.0 - s}
+
+
+def _bearing_links(system: System, machine) -> list[tuple[Link, float]]:
+    """The links of the linear System that carry the bearing stiffness, with their compliance shares.
+
+    The 4-DOF model: the ``bearing`` link (share 1).  The extended model:
+    ``inner-contact`` i-r (share s) and ``outer-contact`` r-o (1 - s), in
+    series through the ball set.  Any other assembly is refused.
+    """
+    names = {link.name: link for link in system.links}
+    if "bearing" in names:
+        return [(names["bearing"], 1.0)]
+    if all(k in names for k in _SPLIT_LINKS):
+        out = []
+        for name, share in _SPLIT_LINKS.items():
+            link = names[name]
+            s = link.info.get("inner_share")
+            if not (isinstance(s, float | int) and 0.0 < s < 1.0):
+                raise ValueError(f"the {name} link carries no inner_share in (0, 1): {s!r}")
+            out.append((link, float(share(s))))
+        return out
+    raise InputError(
+        "model.dofs",
+        machine.dofs,
+        "a model whose bearing stiffness sits in a 'bearing' link between the shaft and the housing "
+        "(dofs = 4) or in the extended model's inner-contact / outer-contact links (dofs = 'extended'): "
+        "the nonlinear model replaces those by the Hertzian contacts",
+    )
+
+
+def _deflection(a, b, system: System, dofs) -> np.ndarray:
+    """``B`` (2, n) of the deflection node a minus node b (a fixed node contributes nothing)."""
+    B = np.zeros((2, len(dofs)))
+    for sign, node in ((1.0, a), (-1.0, b)):
+        if node is not None and node not in system.fixed:
+            x, y = dof_names(node)
+            B[0, dofs.index(x)] = sign
+            B[1, dofs.index(y)] = sign
+    return B
+
+
 def build_model(machine, settings: NonlinearSettings | None = None, mode: str | None = None) -> NonlinearModel:
-    """The nonlinear model of a :class:`rbh.machine.Machine`.
+    """The nonlinear model of a :class:`rbh.machine.Machine`, for every ``[model] dofs`` rbh assembles.
+
+    The Hertzian contacts replace the stiffness of the links that carry the
+    bearing: the ``bearing`` link of the 4-DOF model, the ``inner-contact``
+    and ``outer-contact`` links of the extended model (each its share of the
+    bearing's law, :class:`ContactLink`).  Their damping and every other
+    link stay linear.
 
     Parameters
     ----------
@@ -481,17 +737,17 @@ def build_model(machine, settings: NonlinearSettings | None = None, mode: str | 
         Overrides the contact mode.
     """
     settings = settings or machine.extras.get("nonlinear") or NonlinearSettings()
-    if machine.dofs != 4:
-        raise InputError(
-            "model.dofs",
-            machine.dofs,
-            "4 for the nonlinear model (its contacts replace the bearing link of the 4-DOF model)",
-        )
     system = machine.system()
-    try:
-        blink = system.link("bearing")
-    except KeyError:
-        raise InputError("bearing", None, "a bearing link between the shaft and the housing") from None
+    blinks = _bearing_links(system, machine)
+    if len(blinks) > 1 and _contact_from_bearing(machine.bearing) is not None:
+        ext = machine.extras.get("extended")
+        if ext is not None and ext.inner_share is not None:
+            raise InputError(
+                "extended.inner_share",
+                ext.inner_share,
+                "no value here: with the [bearing] model's Hertz constants the nonlinear model splits the "
+                "contacts by those of the inner and the outer raceway (equal element loads)",
+            )
 
     contact = _contact_from_bearing(machine.bearing)
     if contact is not None:
@@ -505,12 +761,15 @@ def build_model(machine, settings: NonlinearSettings | None = None, mode: str | 
     else:
         contact = _contact_from_settings(settings)
 
-    # the linear part: the bearing's stiffness goes, its damping C_b stays
+    # the linear part: the contacts' stiffness goes, their damping (C_b, or C_b / s and C_b / (1 - s)) stays
     # (replace(), not Link(...): every other field is kept; the static law and the report go with the
     # stiffness, since the contacts F_c carry the static load in this model)
+    split = {link.name for link, _ in blinks}
     links = [
-        replace(link, name="bearing damping", stiffness=Coefficient2x2.zero(), static_deflection=None, report=None)
-        if link.name == "bearing"
+        replace(
+            link, name=f"{link.name} damping", stiffness=Coefficient2x2.zero(), static_deflection=None, report=None
+        )
+        if link.name in split
         else link
         for link in system.links
     ]
@@ -518,12 +777,12 @@ def build_model(machine, settings: NonlinearSettings | None = None, mode: str | 
     K, C, lin_at = _constant_matrices(reduced, settings)
     dofs = system.dofs
     n = len(dofs)
-    B = np.zeros((2, n))
-    for sign, node in ((1.0, blink.a), (-1.0, blink.b)):
-        if node is not None and node not in system.fixed:
-            x, y = dof_names(node)
-            B[0, dofs.index(x)] = sign
-            B[1, dofs.index(y)] = sign
+    # the rings' relative displacement: the shaft end of the first link minus the housing end of the last
+    B = _deflection(blinks[0][0].a, blinks[-1][0].b, system, dofs)
+    contact_links = tuple(
+        ContactLink(link.name, _deflection(link.a, link.b, system, dofs), share, (link.a, link.b))
+        for link, share in blinks
+    )
 
     unb = np.zeros(n, dtype=complex)
     if settings.unbalance > 0:
@@ -540,11 +799,18 @@ def build_model(machine, settings: NonlinearSettings | None = None, mode: str | 
         forcing[dofs.index(h.dof)] += h.amplitude * np.exp(1j * h.phase)
 
     cage_angle = settings.cage_angle if settings.cage_angle is not None else machine.load.angle
-    bd = blink.damping(0.0)[0].real
-    info = {
-        "linear part": "core System without the bearing stiffness (C_b kept)",
-        "support": system.info.get("support", {}),
-    }
+    # the bearing's damping C_b: the first link's times its share (the split keeps c / k equal at both contacts)
+    bd = blinks[0][0].damping(0.0)[0].real * blinks[0][1]
+    Kb = blinks[0][0].stiffness(0.0)[0].real * blinks[0][1]
+    if len(blinks) == 1:
+        part = "core System without the bearing stiffness (C_b kept)"
+    else:
+        part = (
+            "core System without the stiffness of the " + " and ".join(sorted(split)) + " links (their damping kept)"
+        )
+    info = {"linear part": part, "support": system.info.get("support", {})}
+    if "extended" in system.info:
+        info["extended"] = system.info["extended"]
     if lin_at is not None:
         info["linear coefficients evaluated at"] = f"{lin_at} Hz (loss stiffness as equivalent viscous)"
     model = NonlinearModel(
@@ -563,12 +829,13 @@ def build_model(machine, settings: NonlinearSettings | None = None, mode: str | 
         reduced,
         bd,
         info,
+        contact_links,
     )
     if mode is not None and mode not in MODES:
         raise InputError("mode", mode, "one of " + ", ".join(MODES))
     if settings.K_n == "from-k_b":
-        model = _match_linear_stiffness(model, machine, blink)
-    # the linear system used for linearisation keeps the original bearing link (replaced by K_t there)
+        model = _match_linear_stiffness(model, Kb)
+    # the linear system used for linearisation keeps the original contact links (replaced by K_t there)
     return replace(
         model,
         linear_system=System(
@@ -596,11 +863,10 @@ def _contact_from_settings(s: NonlinearSettings) -> HertzContact:
     )
 
 
-def _match_linear_stiffness(model: NonlinearModel, machine, blink: Link) -> NonlinearModel:
-    """K_n such that the tangent stiffness along the load equals the linear bearing's K_b there."""
+def _match_linear_stiffness(model: NonlinearModel, Kb: np.ndarray) -> NonlinearModel:
+    """K_n such that the bearing's tangent stiffness along the load equals the linear bearing's K_b (2, 2) there."""
     from scipy.optimize import brentq
 
-    Kb = blink.stiffness(0.0)[0].real
     load = model.static_force
     a_side = np.clip(model.B, 0, None) @ load
     mag = float(np.hypot(*a_side))

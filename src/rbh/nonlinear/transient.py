@@ -4,11 +4,13 @@ The first-order form y = [q, dq/dt] of
 
 .. math::
 
-    M \\ddot q + C \\dot q + K q + B^T F_c(B q, \\theta_c(t)) = f_s + f_u(t) + f_h(t)
+    M \\ddot q + C \\dot q + K q + \\sum_l B_l^T F_l(B_l q, \\theta_c(t)) = f_s + f_u(t) + f_h(t)
 
-is integrated with scipy's ``solve_ivp``.  The default is the explicit
-8th-order Dormand-Prince pair ``DOP853`` with tight tolerances: the contact
-force is continuous with a continuous first derivative for n > 1 (Hertz), so
+(one contact link l in the 4-DOF model, the inner and the outer raceway
+contacts in the extended model: :mod:`rbh.nonlinear.model`) is integrated
+with scipy's ``solve_ivp``.  The default is the explicit 8th-order
+Dormand-Prince pair ``DOP853`` with tight tolerances: the contact force is
+continuous with a continuous first derivative for n > 1 (Hertz), so
 a high-order explicit pair with error control resolves contact onset and
 loss without event location; ``max_step`` is bounded by a fraction of the
 shortest period in play (excitation, ball pass, highest linearised natural
@@ -26,7 +28,7 @@ and the unbalance force of m_u e at the shaft angle is
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -320,7 +322,7 @@ class TransientResult(Result):
             ax[0, 0].plot(self.t, self.q[:, j] * 1e6, lw=0.8, label=d)
         ax[0, 0].set_xlabel("t [s]")
         ax[0, 0].set_ylabel("displacement [um]")
-        ax[0, 0].legend(fontsize=8)
+        ax[0, 0].legend(fontsize=8, loc="upper right")  # "best" scans every sample: slow on long runs
         ax[0, 0].grid(alpha=0.3)
         if self.steady_after_s is not None:
             ax[0, 0].axvline(self.steady_after_s, color="k", ls=":", lw=0.8)
@@ -356,7 +358,7 @@ class TransientResult(Result):
             ax[1, 0].set_xlim(0, min(10.0 / self.shortest_period, 0.5 / float(np.mean(np.diff(self.t)))))
         ax[1, 0].set_xlabel("frequency [Hz]")
         ax[1, 0].set_ylabel("amplitude [m]")
-        ax[1, 0].legend(fontsize=8)
+        ax[1, 0].legend(fontsize=8, loc="upper right")
         ax[1, 0].grid(alpha=0.3, which="both")
         ax[1, 0].set_title("spectrum (steady part)", fontsize=9)
         ax[1, 1].plot(self.t, self.loaded, lw=0.8)
@@ -369,9 +371,30 @@ class TransientResult(Result):
 
 
 def _restoring(model: NonlinearModel, mode: str, theta0: float, r: float, phi: Callable):
-    """Contact force g(t, q) (n,) and its Jacobian for one state: lean code for the integrator's inner loop."""
-    c = model.contact
-    B, BT = model.B, model.B.T
+    """Contact force g(t, q) (n,) and its Jacobian for one state: lean code for the integrator's inner loop.
+
+    The sum over the model's contact links (one in the 4-DOF model; the inner and the outer raceway
+    contacts in the extended model), all at the same cage angle.
+    """
+    if len(model.link_contacts) == 1:
+        return _restoring_link(*model.link_contacts[0], mode, theta0, r, phi)
+    # several links: the model's lean law of all their contacts at once, at the cage angle
+    # theta_0 + r phi(t) = theta_0 + tau / Z with tau = Z r phi(t)
+    g1 = replace(model, cage_angle=theta0).pointwise_nonlinearity(mode)
+    Zr = model.contact.Z * r
+
+    def restoring(t, q):
+        return g1(q, Zr * phi(t)[0] if mode == "rotating-cage" else 0.0)[0]
+
+    def stiffness(t, q):
+        return g1(q, Zr * phi(t)[0] if mode == "rotating-cage" else 0.0)[1]
+
+    return restoring, stiffness
+
+
+def _restoring_link(B, c, mode: str, theta0: float, r: float, phi: Callable):
+    """:func:`_restoring` of one contact link ``d = B q`` with the contact law ``c``."""
+    BT = B.T
     ca = math.cos(c.contact_angle)
     kca, n, cr = c.K_n * ca, c.exponent, c.radial_clearance
     offsets = c.element_offsets
@@ -597,7 +620,7 @@ def simulate(
     steady = steady_state_time(sol.t, q, period, steady_rtol, spp) if period else None
     d = q @ model.B.T
     cage = theta0 + r * ph if mode == "rotating-cage" else np.full(sol.t.size, theta0)
-    loaded = model.contact.loaded_elements(d[:, 0], d[:, 1], cage)
+    loaded = model.loaded_elements(q, cage)
     info = model.describe()
     info.update(
         {
