@@ -119,8 +119,8 @@ def test_small_forcing_equals_the_linear_frf_of_the_linearised_extended_system(m
 
 @pytest.fixture(scope="module")
 def example():
-    """examples/hbm_extended_clearance.toml: 15 um clearance, 2.5 kN shaker force, frozen cage, 8 DOFs."""
-    model = build_model(rbh.load_machine(EXAMPLES / "hbm_extended_clearance.toml"))
+    """examples/hbm_forced_clearance_extended.toml: 15 um clearance, 2.5 kN shaker force, frozen cage, 8 DOFs."""
+    model = build_model(rbh.load_machine(EXAMPLES / "hbm_forced_clearance_extended.toml"))
     return model, frequency_response(model, 40, 110, 7, h_check=0, progress=False)
 
 
@@ -207,7 +207,7 @@ def _extended_guess(X4, model4, model_e, hb_e):
 
 def test_small_extra_masses_approach_the_4dof_model_at_first_order():
     """(c) m_r, m_c -> eps m_r, eps m_c: the rings' harmonics approach the 4-DOF ones as eps (measured rate)."""
-    path = EXAMPLES / "hbm_extended_clearance.toml"
+    path = EXAMPLES / "hbm_forced_clearance_extended.toml"
     m4 = build_model(rbh.load_machine(path, {"model.dofs": 4}))
     r4 = frequency_response(m4, 40, 110, 7, h_check=0, progress=False)
     hb4 = harmonic_balance_problem(m4, 7)
