@@ -22,6 +22,7 @@ from rbh.errors import InputError
 from rbh.machine import MODEL_BUILDERS
 from rbh.nonlinear.model import build_model
 from rbh.nonlinear.response import frequency_response, harmonic_balance_problem
+from rbh.nonlinear.shooting import shoot
 from rbh.nonlinear.stability import monodromy
 from rbh.nonlinear.transient import equations, monodromy_time_domain, simulate, speed_profile
 from rbh.system import Coefficient2x2, Link, System
@@ -152,7 +153,7 @@ def test_example_is_multivalued_near_the_resonance_like_the_4dof_one(example):
     "f,branch,periods",
     [
         (61.4, 0, 12),
-        (61.4, 2, 12),
+        pytest.param(61.4, 2, 12, marks=pytest.mark.slow),
         pytest.param(45.0, 0, 8, marks=pytest.mark.slow),
         pytest.param(100.0, 0, 15, marks=pytest.mark.slow),
     ],
@@ -189,6 +190,10 @@ def test_floquet_multipliers_match_the_variational_equations(example):
     ref, mu = ref[np.argsort(-np.abs(ref))], mu[np.argsort(-np.abs(mu))]
     assert np.max(np.abs(np.abs(mu) - np.abs(ref))) < 2e-3
     assert np.abs(ref[0]) < 1  # the lower branch is stable
+    # shooting on the true orbit, with the contact changes of both raceways (2 Z gaps) as events
+    sh = shoot(hb, X, w)
+    assert sh.converged and sh.events > 0
+    assert np.max(np.abs(np.abs(sh.multipliers) - np.abs(ref))) < 2e-3
 
 
 def _extended_guess(X4, model4, model_e, hb_e):

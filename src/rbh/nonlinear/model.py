@@ -421,7 +421,9 @@ class NonlinearModel:
                 # replace(), not Link(...): the bearing's static law, report and info stay with the link
                 link = replace(
                     link,
-                    stiffness=Coefficient2x2(constant=tangents[link.name], description="tangent stiffness of the contacts"),
+                    stiffness=Coefficient2x2(
+                        constant=tangents[link.name], description="tangent stiffness of the contacts"
+                    ),
                     info={**link.info, "linearised": "tangent stiffness of the Hertz contacts"},
                 )
             links.append(link)
@@ -766,9 +768,7 @@ def build_model(machine, settings: NonlinearSettings | None = None, mode: str | 
     # stiffness, since the contacts F_c carry the static load in this model)
     split = {link.name for link, _ in blinks}
     links = [
-        replace(
-            link, name=f"{link.name} damping", stiffness=Coefficient2x2.zero(), static_deflection=None, report=None
-        )
+        replace(link, name=f"{link.name} damping", stiffness=Coefficient2x2.zero(), static_deflection=None, report=None)
         if link.name in split
         else link
         for link in system.links
@@ -805,9 +805,7 @@ def build_model(machine, settings: NonlinearSettings | None = None, mode: str | 
     if len(blinks) == 1:
         part = "core System without the bearing stiffness (C_b kept)"
     else:
-        part = (
-            "core System without the stiffness of the " + " and ".join(sorted(split)) + " links (their damping kept)"
-        )
+        part = "core System without the stiffness of the " + " and ".join(sorted(split)) + " links (their damping kept)"
     info = {"linear part": part, "support": system.info.get("support", {})}
     if "extended" in system.info:
         info["extended"] = system.info["extended"]
