@@ -170,7 +170,6 @@ def test_harmonic_balance_equals_time_integration(example, f, branch, periods):
     a_hbm, a_ti = hb.peak_amplitudes(X), ti.amplitude()
     for d in ("y_i", "y_o", "y_r"):
         j = model.index(d)
-        print(f"HBM vs TI {f} Hz branch {branch} {d}: {abs(a_ti[d] - a_hbm[j]) / a_hbm[j]:.2e}")
         assert abs(a_ti[d] - a_hbm[j]) / a_hbm[j] < 0.01, (d, f, a_ti[d], a_hbm[j])
     if f == 61.4:  # near the resonance elements are loaded and unloaded along the orbit
         assert ti.loaded.min() < ti.loaded.max()
@@ -296,5 +295,5 @@ def test_rotating_cage_runs_on_the_extended_model():
     ti = simulate(me, 10 / f, speed, initial=(q0, v0), rtol=1e-9)
     a_hbm, a_ti = hb.peak_amplitudes(X), ti.amplitude()
     j = me.index("y_i")
-    assert abs(a_ti["y_i"] - a_hbm[j]) / a_hbm[j] < 0.02
+    assert abs(a_ti["y_i"] - a_hbm[j]) / a_hbm[j] < 0.01  # measured 3.1e-5
     assert dataclasses.is_dataclass(me) and me.describe()["mode"] == "rotating-cage"
