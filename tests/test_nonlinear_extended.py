@@ -10,6 +10,7 @@ variational equations (Floquet multipliers).
 """
 
 import dataclasses
+import json
 import math
 from pathlib import Path
 
@@ -297,3 +298,36 @@ def test_rotating_cage_runs_on_the_extended_model():
     j = me.index("y_i")
     assert abs(a_ti["y_i"] - a_hbm[j]) / a_hbm[j] < 0.01  # measured 3.1e-5
     assert dataclasses.is_dataclass(me) and me.describe()["mode"] == "rotating-cage"
+
+
+def test_cli_hbm_simulate_and_nonlinear_modes_on_the_extended_model(cli, tmp_path):
+    """The commands a user runs on the extended example: every DOF in the output, units in the keys."""
+    p = cli(
+        "hbm",
+        EXAMPLES / "hbm_forced_clearance_extended.toml",
+        "--fmin",
+        "90",
+        "--fmax",
+        "110",
+        "--harmonics",
+        "3",
+        "--h-check",
+        "0",
+        "--json",
+        "--plot",
+        tmp_path / "frc.png",
+        "--plot-dof",
+        "y_r",
+    )
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert set(out["points"][0]["amplitude"]) == {"x_i", "y_i", "x_o", "y_o", "x_r", "y_r", "x_c", "y_c"}
+    assert (tmp_path / "frc.png").stat().st_size > 10_000
+    p = cli("simulate", "hbm_forced_clearance_extended", "--t-end", "0.02", "--forcing-frequency", "100 Hz", "--json")
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["amplitude_m"]["y_r"] > 0 and out["period_s"] == 0.01
+    assert [x["link"] for x in out["model"]["contact_links"]] == ["inner-contact", "outer-contact"]
+    p = cli("nonlinear-modes", "hbm_forced_clearance_extended", "--mode", "1", "--json")
+    assert p.returncode == 0, p.stderr
+    assert "y_r" in json.loads(p.stdout)["dofs"]
