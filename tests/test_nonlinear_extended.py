@@ -75,6 +75,16 @@ def test_static_state_and_tangent_stiffness_are_the_4dof_ones(mode):
     assert np.max(np.abs(J - me.bearing(qe)[1])) < 1e-5 * np.max(np.abs(J))
 
 
+def test_rigid_support_fixes_the_outer_ring_and_keeps_the_4dof_static_state():
+    """support.type = 'rigid': node o is fixed, the outer contacts join the ball set to the ground."""
+    m4, me = pair({"support.type": "rigid"})
+    assert me.dofs == ("x_i", "y_i", "x_r", "y_r", "x_c", "y_c")
+    q4, qe = m4.static_equilibrium(), me.static_equilibrium()
+    assert np.max(np.abs(qe[:2] - q4)) < 1e-9 * np.max(np.abs(q4))
+    assert qe[me.index("y_r")] == pytest.approx((1 - inner_share(me)) * q4[1], rel=1e-9)
+    assert np.max(np.abs(me.tangent_stiffness() - m4.tangent_stiffness())) < 1e-8 * 1.0833e8
+
+
 def test_a_hertz_bearing_splits_into_its_raceway_constants():
     """The links' K_n are the inner and outer raceway constants the bearing package computes from the geometry."""
     machine = rbh.load_machine("bearing_6312", {"model.dofs": "extended", "bearing.clearance": "20 um"})
