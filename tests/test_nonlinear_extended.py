@@ -341,3 +341,28 @@ def test_cli_hbm_simulate_and_nonlinear_modes_on_the_extended_model(cli, tmp_pat
     p = cli("nonlinear-modes", "hbm_forced_clearance_extended", "--mode", "1", "--json")
     assert p.returncode == 0, p.stderr
     assert "y_r" in json.loads(p.stdout)["dofs"]
+
+
+def test_parameter_continuation_in_the_clearance_moves_both_raceways():
+    """`--parameter nonlinear.clearance` on the extended model: the end point is the direct solve at that clearance.
+
+    The links' contact laws derive from the bearing's, so a continuation that replaces the bearing's
+    clearance moves the clearance of both raceway sets (a stale copy would solve another model).
+    """
+    from rbh.nonlinear.parameter import parameter_response
+
+    path = EXAMPLES / "hbm_forced_clearance_extended.toml"
+    machine = rbh.load_machine(path)
+    res = parameter_response(machine, "nonlinear.clearance", 10e-6, 20e-6, "SI", 100.0, 3, h_check=0, progress=False)
+    assert res.reached_end and res.values[-1] == pytest.approx(20e-6, rel=1e-12)
+    K_n = build_model(machine.derive({"nonlinear.clearance": 10e-6})).contact.K_n
+    direct = build_model(machine.derive({"nonlinear.clearance": 20e-6, "nonlinear.K_n": f"{K_n!r} N/m^1.5"}))
+    assert [c.radial_clearance for _, c in direct.link_contacts] == pytest.approx(
+        [inner_share(direct) * 20e-6, (1 - inner_share(direct)) * 20e-6], rel=1e-12
+    )
+    hb = harmonic_balance_problem(direct, 3)
+    X, _ = hb.solve(res.X[-1], 2 * np.pi * 100.0, res.continuation["x_ref_m"], res.continuation["f_ref_n"])
+    a = hb.peak_amplitudes(X)
+    for d in ("y_i", "y_r"):
+        j = direct.index(d)
+        assert res.amplitude[-1, j] == pytest.approx(a[j], rel=1e-6)
