@@ -104,6 +104,7 @@ KEY_UNITS: dict[str, str] = {
     "f_outer": "-",
     "cage_speed_ratio": "-",
     "inner_share": "-",
+    "compliance_share": "-",  # a contact link's share of the bearing's compliance (rbh.nonlinear.model)
     "alpha_r": "-",
     "curvature_difference": "-",
     "elliptic_E": "-",
