@@ -312,6 +312,8 @@ def test_rotating_cage_runs_on_the_extended_model():
 
 def test_cli_hbm_simulate_and_nonlinear_modes_on_the_extended_model(cli, tmp_path):
     """The commands a user runs on the extended example: every DOF in the output, units in the keys."""
+    from test_travel import _unitless_numbers
+
     p = cli(
         "hbm",
         EXAMPLES / "hbm_forced_clearance_extended.toml",
@@ -332,12 +334,14 @@ def test_cli_hbm_simulate_and_nonlinear_modes_on_the_extended_model(cli, tmp_pat
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert set(out["points"][0]["amplitude"]) == {"x_i", "y_i", "x_o", "y_o", "x_r", "y_r", "x_c", "y_c"}
+    assert not _unitless_numbers(out)
     assert (tmp_path / "frc.png").stat().st_size > 10_000
     p = cli("simulate", "hbm_forced_clearance_extended", "--t-end", "0.02", "--forcing-frequency", "100 Hz", "--json")
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert out["amplitude_m"]["y_r"] > 0 and out["period_s"] == 0.01
     assert [x["link"] for x in out["model"]["contact_links"]] == ["inner-contact", "outer-contact"]
+    assert not _unitless_numbers(out)
     p = cli("nonlinear-modes", "hbm_forced_clearance_extended", "--mode", "1", "--json")
     assert p.returncode == 0, p.stderr
     assert "y_r" in json.loads(p.stdout)["dofs"]
