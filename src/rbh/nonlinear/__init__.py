@@ -4,7 +4,7 @@ Modules, in the order the data flows:
 
 ``settings``      the ``[nonlinear]`` section (contact mode, excitation, contact constants)
 ``contact``       the Z rolling elements: force, tangent stiffness, exact cage average
-``model``         the nonlinear system built from a :class:`rbh.machine.Machine`
+``model``         the nonlinear system built from a :class:`rbh.machine.Machine` (4-DOF or extended)
 ``hbm``           multi-harmonic balance with AFT (FFT) and analytic Jacobians
 ``continuation``  pseudo-arclength continuation in frequency through folds
 ``stability``     Floquet multipliers from a monodromy matrix on the HBM orbit, bifurcation flags
@@ -27,12 +27,13 @@ the validation.
 
 from .contact import HertzContact
 from .hbm import HarmonicBalance
-from .model import NonlinearModel, build_model
+from .model import ContactLink, NonlinearModel, build_model
 from .response import HBMResult, frequency_response, harmonic_balance_problem
 from .settings import MODES, NonlinearSettings
 from .transient import TransientResult, simulate
 
 __all__ = [
+    "ContactLink",
     "HBMResult",
     "HarmonicBalance",
     "HertzContact",
