@@ -241,7 +241,7 @@ class Link:
 
 
 #: attributes a System derives and caches; not part of its state (rebuilt where a pickled system lands)
-_DERIVED = ("_constant_mck", "cache", "dofs", "all_dofs")  # cached on the instance, not state
+_DERIVED = ("_constant_mck", "cache", "dofs", "all_dofs", "is_constant")  # cached on the instance, not state
 
 
 @dataclass(frozen=True)
@@ -333,12 +333,12 @@ class System(Travels):
     @property
     def M(self) -> np.ndarray:
         """Mass matrix (n, n) in kg."""
-        m = [self.masses[d.split("_", 1)[1]] for d in self.dofs]
-        return np.diag(np.asarray(m, dtype=float))
+        masses = self.masses
+        return np.diag([float(masses[d[2:]]) for d in self.dofs])  # a DOF name is "x_<node>" or "y_<node>"
 
-    @property
+    @cached_property
     def is_constant(self) -> bool:
-        """True when no coefficient depends on frequency."""
+        """True when no coefficient depends on frequency (asked by every analysis: cached, the system is immutable)."""
         return all(link.is_constant for link in self.links)
 
     def _assemble(self, which: str, omega) -> np.ndarray:
@@ -372,24 +372,32 @@ class System(Travels):
 
     @cached_property
     def _constant_mck(self):
-        # a System is immutable: assemble once, from the links' constant 2x2 blocks (as _assemble does)
+        # a System is immutable: assemble once, from the links' constant 2x2 blocks (as _assemble does), in
+        # Python numbers: a 4-DOF model is a few dozen scalar additions, where array slices cost a call each
         n = self.n
-        K = np.zeros((n, n), dtype=complex)
-        C = np.zeros((n, n), dtype=complex)
+        start = {d: i for i, d in enumerate(self.dofs) if d.startswith("x_")}
+        K = [[0j] * n for _ in range(n)]
+        C = [[0j] * n for _ in range(n)]
         for link in self.links:
-            sa, sb = self._node_slice(link.a), self._node_slice(link.b)
-            for out, k in ((K, link.stiffness.constant), (C, link.damping.constant)):
-                if sa is not None:
-                    out[sa, sa] += k
-                if sb is not None:
-                    out[sb, sb] += k
-                if sa is not None and sb is not None:
-                    out[sa, sb] -= k
-                    out[sb, sa] -= k
-        if np.all(K.imag == 0):
-            K = K.real
-        if np.all(C.imag == 0):
-            C = C.real
+            a = None if link.a is None else start.get("x_" + link.a)
+            b = None if link.b is None else start.get("x_" + link.b)
+            for out, coef in ((K, link.stiffness), (C, link.damping)):
+                for i, row in enumerate(coef.constant.tolist()):
+                    for j, v in enumerate(row):
+                        if not v:
+                            continue  # adding 0 changes nothing (no -0.0 can arise from 0j)
+                        if a is not None:
+                            out[a + i][a + j] += v
+                        if b is not None:
+                            out[b + i][b + j] += v
+                        if a is not None and b is not None:
+                            out[a + i][b + j] -= v
+                            out[b + i][a + j] -= v
+        real = [all(v.imag == 0 for row in X for v in row) for X in (K, C)]
+        K, C = (
+            np.array([[v.real for v in row] for row in X] if r else X, dtype=float if r else complex).reshape(n, n)
+            for X, r in ((K, real[0]), (C, real[1]))
+        )
         out = (self.M, C, K)
         for a in out:
             a.flags.writeable = False
@@ -457,7 +465,8 @@ def coupled_groups(pattern) -> list[list[int]]:
     ``pattern[j, k]`` or ``pattern[k, j]`` non-zero couples j and k; groups are ordered by their first index.
     """
     pattern = np.asarray(pattern) != 0
-    n = pattern.shape[0]
+    linked = (pattern | pattern.T).tolist()  # Python lists: a small graph is walked faster than with array calls
+    n = len(linked)
     seen, groups = [False] * n, []
     for start in range(n):
         if seen[start]:
@@ -467,9 +476,9 @@ def coupled_groups(pattern) -> list[list[int]]:
         while stack:
             j = stack.pop()
             group.append(j)
-            for k in np.flatnonzero(pattern[j] | pattern[:, j]):
-                if not seen[k]:
+            for k, on in enumerate(linked[j]):
+                if on and not seen[k]:
                     seen[k] = True
-                    stack.append(int(k))
+                    stack.append(k)
         groups.append(sorted(group))
     return groups

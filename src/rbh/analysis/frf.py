@@ -2,21 +2,21 @@
 
 The receptance H(omega) = D(omega)^-1 with the dynamic stiffness
 D = K(omega) + i omega C(omega) - omega^2 M (the paper's harmonic balance of
-the linear eqs. 5 is exactly this: one complex solve per frequency).
+the linear eqs. 5 is exactly this: one complex solve per frequency).  It is
+evaluated by :func:`rbh.analysis.receptance.receptance`, which picks once per
+system, vectorised over frequency:
 
-Two vectorised evaluations, chosen automatically:
-
-* constant coefficients (viscous or constant hysteretic): modal superposition
-  of the state-space form, H_kj(omega) = sum_r R_kjr / (i omega - lambda_r),
-  with residues from one eigen-decomposition — checked against a direct
-  solve at a few frequencies, with a fall-back to the direct solve if the
-  eigenvectors are ill-conditioned;
-* frequency-dependent coefficients: a batched solve of D(omega) for the
-  requested input columns.
+* constant coefficients (viscous or constant hysteretic): the modal expansion
+  of the state-space form, H_kj(omega) = sum_r R_kjr / (i omega - lambda_r)
+  (:mod:`rbh.analysis.modal_expansion`), self-checked against a direct solve
+  at three frequencies, with a fall-back to the direct solve;
+* frequency-dependent coefficients: the direct solve per direction, in closed
+  form for two nodes (:mod:`rbh.analysis.direct_frf`).
 
 Mobility is i omega H, accelerance -omega^2 H, and transmissibility the force
 on the foundation per unit input force, sum over ground links of
-(K_l + i omega C_l) H.
+(K_l + i omega C_l) H.  This module holds the entry points and the result
+objects.
 """
 
 from __future__ import annotations
@@ -29,14 +29,16 @@ import numpy as np
 from ..errors import InputError
 from ..frfdata import KINDS, FRFData, FRFSet
 from ..results import Result, finish_plot, plot_axes
-from ..system import System, coupled_groups, dof_names, state_matrix
-from .undamped import is_undamped, participates, resonance_frequencies, undamped_receptance
+from ..system import System, dof_names
+from .direct_frf import direct as _direct
+from .modal_expansion import SELF_CHECK_RTOL as _SELF_CHECK_RTOL  # noqa: F401 - kept for importers
+from .modal_expansion import ModalExpansion as _ModalExpansion  # noqa: F401 - the block size lives there
+from .receptance import receptance, receptance_idx as _receptance_idx
+from .undamped import is_undamped, participates, resonance_frequencies
 
 __all__ = ["FRFResult", "Peak", "KINDS", "ResponseResult", "frf", "frequency_grid", "harmonic_response", "receptance"]
 
 # KINDS (kind -> unit of the FRF) lives in rbh.frfdata, re-exported here.
-
-_SELF_CHECK_RTOL = 1e-9
 
 
 def frequency_grid(fmin: float, fmax: float, df: float, field_prefix: str = "frf.") -> np.ndarray:
@@ -70,270 +72,6 @@ def frequency_grid(fmin: float, fmax: float, df: float, field_prefix: str = "frf
 
 def _as_list(names) -> list[str]:
     return [names] if isinstance(names, str) else list(names)
-
-
-def _direct(system: System, omega: np.ndarray, in_idx, out_idx) -> np.ndarray:
-    """Receptance by solving D(omega) H = I at every frequency, block by block of coupled DOFs.
-
-    The coupling is read from D itself over these frequencies, so it is exact:
-    an output that no non-zero entry links to an input has H = 0.  A 2x2 block
-    (the x or y of an isotropic 4-DOF model) is solved in closed form; larger
-    blocks by a batched LU solve.  A singular D (an undamped resonance on the
-    grid) gives inf there, never NaN.
-    """
-    X = _direct_xy(system, omega, in_idx, out_idx)
-    if X is not None:
-        return X
-    D = system.dynamic_stiffness(omega)
-    groups = coupled_groups(np.any(D != 0, axis=0))
-    if len(groups) == 1:
-        return _dense_direct(D, in_idx, out_idx)
-    X = np.zeros((omega.size, len(out_idx), len(in_idx)), dtype=complex)
-    for g in groups:
-        cols = [c for c, j in enumerate(in_idx) if j in g]
-        if not cols:
-            continue  # no input here: its outputs do not move
-        rows = [r for r, j in enumerate(out_idx) if j in g]
-        if not rows:
-            continue
-        loc_in, loc_out = [g.index(in_idx[c]) for c in cols], [g.index(out_idx[r]) for r in rows]
-        Dg = D[:, g][:, :, g]
-        if len(g) == 2:
-            a, b, c, d = Dg[:, 0, 0], Dg[:, 0, 1], Dg[:, 1, 0], Dg[:, 1, 1]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                det = a * d - b * c
-                # inverse of [[a, b], [c, d]] = [[d, -b], [-c, a]] / det
-                inv = np.stack([np.stack([d, -b], axis=-1), np.stack([-c, a], axis=-1)], axis=-2) / det[:, None, None]
-            inv[det == 0] = np.inf
-            Xg = inv[:, loc_out][:, :, loc_in]
-        else:
-            Xg = _dense_direct(Dg, loc_in, loc_out)
-        X[:, np.array(rows)[:, None], np.array(cols)[None, :]] = Xg
-    return X
-
-
-def _direct_xy(system: System, omega: np.ndarray, in_idx, out_idx) -> "np.ndarray | None":
-    """The direct solve of a model whose every link is diagonal in (x, y) at these frequencies; else None.
-
-    x and y then never couple: per direction, D is (nodes x nodes), assembled
-    entry by entry from the links' diagonal coefficients as contiguous 1-D
-    arrays (no (nf, n, n) temporaries) and, for two free nodes (the paper's
-    model), inverted in closed form.  Equal to the dense solve up to round-off.
-    """
-    free = [node for node in system.nodes if node not in system.fixed]
-    if 2 * len(free) != system.n or system.dofs != tuple(d for node in free for d in dof_names(node)):
-        return None
-    pos = {node: p for p, node in enumerate(free)}
-    coefs = []
-    for link in system.links:
-        k, c = link.stiffness(omega), link.damping(omega)
-        if np.any(k[:, 0, 1]) or np.any(k[:, 1, 0]) or np.any(c[:, 0, 1]) or np.any(c[:, 1, 0]):
-            return None  # a cross term couples x and y
-        coefs.append((pos.get(link.a), pos.get(link.b), k, c))
-    nn, nf = len(free), omega.size
-    w2 = omega * omega
-    X = np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
-    for axis in (0, 1):
-        cols = [c for c, j in enumerate(in_idx) if j % 2 == axis]
-        rows = [r for r, j in enumerate(out_idx) if j % 2 == axis]
-        if not cols or not rows:
-            continue
-        Z = {}  # (p, q) -> D_pq(omega) of this direction
-
-        def add(key, z):
-            Z[key] = Z[key] + z if key in Z else z
-
-        for a, b, k, c in coefs:
-            z = k[:, axis, axis] + 1j * omega * c[:, axis, axis]
-            if a is not None:
-                add((a, a), z)
-            if b is not None:
-                add((b, b), z)
-            if a is not None and b is not None:
-                add((a, b), -z)
-                add((b, a), -z)
-        for node, p in pos.items():
-            add((p, p), -w2 * system.masses[node])
-        zero = np.zeros(nf, dtype=complex)
-        if nn == 2:
-            a, b, c, d = (Z.get(key, zero) for key in ((0, 0), (0, 1), (1, 0), (1, 1)))
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                det = a * d - b * c
-                inv = {(0, 0): d / det, (0, 1): -b / det, (1, 0): -c / det, (1, 1): a / det}
-            singular = det == 0
-            for r in rows:
-                for col in cols:
-                    h = inv[(out_idx[r] // 2, in_idx[col] // 2)]
-                    h[singular] = np.inf  # an undamped resonance on the grid: unbounded, never NaN
-                    X[:, r, col] = h
-        else:
-            Dn = np.zeros((nf, nn, nn), dtype=complex)
-            for (p, q), z in Z.items():
-                Dn[:, p, q] = z
-            X[:, np.array(rows)[:, None], np.array(cols)[None, :]] = _dense_direct(
-                Dn, [in_idx[col] // 2 for col in cols], [out_idx[r] // 2 for r in rows]
-            )
-    return X
-
-
-def _dense_direct(D: np.ndarray, in_idx, out_idx) -> np.ndarray:
-    """Batched LU solve of D X = E_in for the outputs (inf where D is singular)."""
-    rhs = np.zeros((D.shape[0], D.shape[1], len(in_idx)), dtype=complex)
-    for c, j in enumerate(in_idx):
-        rhs[:, j, c] = 1.0
-    try:
-        X = np.linalg.solve(D, rhs)
-    except np.linalg.LinAlgError:
-        # singular D at some frequency: an undamped resonance on the grid; report it, never NaN
-        X = np.full(rhs.shape, np.inf + 0j)
-        ok = np.abs(np.linalg.det(D)) > 0
-        if np.any(ok):
-            X[ok] = np.linalg.solve(D[ok], rhs[ok])
-    return X[:, out_idx, :]
-
-
-class _ModalExpansion:
-    """Poles and residues of a constant system (one eigen-decomposition, cached on the system).
-
-    Only the DOFs coupled to the inputs are decomposed (for an isotropic
-    model the y force never moves x: half the state).  For real M, C, K the
-    poles come in conjugate pairs (lambda, conj lambda) with conjugate
-    residues (R, conj R); each pair is summed as one real-coefficient term
-
-        R/(s - lambda) + conj(R)/(s - conj lambda) = (a s + b) / (s^2 + p s + q)
-
-    with a = 2 Re R, b = -2 Re(R conj(lambda)), p = -2 Re lambda, q = |lambda|^2,
-    which halves the complex divisions per frequency.
-    """
-
-    def __init__(self, system: System, in_idx, out_idx):
-        import scipy.linalg
-
-        from . import batch
-
-        M, C, K = system.constant_matrices()
-        # the coupling of a constant system, from the matrices already assembled (components() assembles again)
-        groups = [g for g in batch.blocks(M[None], C[None], K[None]) if any(j in g for j in in_idx)]
-        sub = sorted(j for g in groups for j in g)
-        n = len(sub)
-        Ms, Cs, Ks = (X[np.ix_(sub, sub)] for X in (M, C, K))
-        m = np.diag(Ms)
-        lam, V = scipy.linalg.eig(state_matrix(m, Ks, Cs))
-        # conditioning of the eigenvectors in the 1-norm, from the inverse needed anyway (no SVD): within a
-        # factor 2n of the 2-norm condition number; the self-check below judges the result itself
-        try:
-            W = np.linalg.inv(V)
-        except np.linalg.LinAlgError:
-            W = None
-        self.ok = W is not None and bool(np.abs(V).sum(axis=0).max() * np.abs(W).sum(axis=0).max() < 1e8)
-        if not self.ok:
-            return
-        local_in = [sub.index(j) for j in in_idx]
-        left = np.zeros((len(out_idx), 2 * n), dtype=complex)  # outputs not coupled to the inputs stay 0
-        for r, j in enumerate(out_idx):
-            if j in sub:
-                left[r] = V[sub.index(j)]
-        right = W[:, [n + j for j in local_in]] / m[local_in][None, :]  # (2n, nin)
-        R = left[:, :, None] * right[None, :, :]  # (nout, 2n, nin)
-        self.shape = (len(out_idx), len(in_idx))
-        R = R.transpose(1, 0, 2).reshape(2 * n, -1)  # (2n, nout*nin)
-        scale = max(np.max(np.abs(lam)), 1.0)
-        real_system = not (np.iscomplexobj(Ks) or np.iscomplexobj(Cs))
-        upper = lam.imag > 1e-12 * scale
-        single = np.abs(lam.imag) <= 1e-12 * scale
-        if real_system and 2 * upper.sum() + single.sum() == lam.size:
-            lu, Ru = lam[upper], R[upper]
-            # layout (nio, npair) and (npair, 1): broadcasting along the contiguous frequency axis is fastest
-            self.pair_a = np.ascontiguousarray((2 * Ru.real).T)
-            self.pair_b = np.ascontiguousarray((-2 * (Ru * np.conj(lu)[:, None]).real).T)
-            self.pair_p = (-2 * lu.real)[:, None]
-            self.pair_q = (np.abs(lu) ** 2)[:, None]
-            self.single_lam, self.single_R = lam[single], R[single]
-        else:
-            self.pair_a = None
-            self.single_lam, self.single_R = lam, R
-
-    #: Frequencies evaluated per block: on large grids the (npair, block) temporaries stay in cache
-    #: instead of making ten full-size arrays (bench/frf_grid.py measures the difference).
-    BLOCK = 4096
-
-    def __call__(self, omega: np.ndarray) -> np.ndarray:
-        omega = np.asarray(omega, dtype=float)
-        if omega.size <= self.BLOCK:
-            return self._block(omega).reshape(omega.size, *self.shape)
-        H = np.empty((omega.size, self.single_R.shape[1]), dtype=complex)
-        for a in range(0, omega.size, self.BLOCK):
-            H[a : a + self.BLOCK] = self._block(omega[a : a + self.BLOCK])
-        return H.reshape(omega.size, *self.shape)
-
-    def _block(self, omega: np.ndarray) -> np.ndarray:
-        H = np.zeros((omega.size, self.single_R.shape[1]), dtype=complex)
-        if self.pair_a is not None and self.pair_a.size:
-            # (a s + b) / (s^2 + p s + q) at s = i w, in real arithmetic: den = re + i im
-            w = omega
-            re = self.pair_q - w * w  # (npair, nf)
-            im = self.pair_p * w
-            d = re * re + im * im
-            g = re / d
-            h = im / d
-            H.real = (self.pair_b @ g + self.pair_a @ (h * w)).T
-            H.imag = (self.pair_a @ (g * w) - self.pair_b @ h).T
-        if self.single_lam.size:
-            H += (1.0 / (1j * omega[:, None] - self.single_lam[None, :])) @ self.single_R
-        return H
-
-
-def receptance(system: System, omega, inputs, outputs) -> np.ndarray:
-    """Receptance (m/N) of ``outputs`` to unit forces at ``inputs``: ndarray (nf, nout, nin).
-
-    ``omega`` in rad/s.  See the module docstring for the method.
-    """
-    omega = np.atleast_1d(np.asarray(omega, dtype=float))
-    in_idx = [system.index(d, "input") for d in _as_list(inputs)]
-    out_idx = [system.index(d, "output") for d in _as_list(outputs)]
-    return _receptance_idx(system, omega, in_idx, out_idx)
-
-
-def _checked_direct(system: System, omega, in_idx, out_idx) -> np.ndarray:
-    """The direct solve of the self-check, with the constant matrices already assembled (inf if singular)."""
-    from . import batch
-
-    M, C, K = system.constant_matrices()
-    try:
-        return batch.direct_receptance(M, C, K, omega, in_idx, out_idx)[0]
-    except InputError:  # singular at a probe frequency: the expansion cannot be verified there
-        return np.full((omega.size, len(out_idx), len(in_idx)), np.inf + 0j)
-
-
-def _expansion(system: System, in_idx, out_idx) -> "_ModalExpansion | None":
-    """The checked modal expansion for these DOFs, cached on the (immutable) system; None if unusable."""
-    key = ("frf-expansion", tuple(in_idx), tuple(out_idx))
-    if key not in system.cache:
-        expansion = _ModalExpansion(system, in_idx, out_idx)
-        if expansion.ok:
-            # self-check against the direct solve at a low, a middle and a high frequency
-            scale_w = max(
-                np.max(np.abs(expansion.single_lam), initial=0.0),
-                np.sqrt(np.max(expansion.pair_q, initial=0.0)) if expansion.pair_a is not None else 0.0,
-            )
-            probe = np.array([0.0, 0.5, 2.0]) * scale_w
-            ref = _checked_direct(system, probe, in_idx, out_idx)
-            scale = np.max(np.abs(ref)) or 1.0
-            expansion.ok = bool(np.max(np.abs(expansion(probe) - ref)) <= _SELF_CHECK_RTOL * scale)
-        system.cache[key] = expansion if expansion.ok else None
-    return system.cache[key]
-
-
-def _receptance_idx(system, omega, in_idx, out_idx):
-    if is_undamped(system):
-        # no damping: the real modal sum (the state-space residues would leave a round-off imaginary part
-        # that blows up at the resonance)
-        return undamped_receptance(system, omega, in_idx, out_idx).astype(complex)
-    if system.is_constant:
-        expansion = _expansion(system, in_idx, out_idx)
-        if expansion is not None:
-            return expansion(omega)
-    return _direct(system, omega, in_idx, out_idx)
 
 
 @dataclass(frozen=True)

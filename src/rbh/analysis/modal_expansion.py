@@ -1,0 +1,328 @@
+"""Modal expansion of the receptance of a constant system: poles, residues and a real-arithmetic kernel.
+
+For constant M, C, K (viscous, or constant hysteretic K complex) the receptance
+of eqs. (2)-(5) is the partial-fraction sum of the first-order (state-space)
+form,
+
+.. math::
+
+    H_{kj}(\\omega) = \\sum_r \\frac{R_{kjr}}{i\\omega - \\lambda_r},
+    \\qquad R_{kjr} = V_{kr} (V^{-1})_{r, n+j} / m_j,
+
+with the poles lambda_r and eigenvectors V of A = [[0, I], [-M^-1 K, -M^-1 C]].
+Each group of DOFs that M, C and K couple (x and y of an isotropic model) is
+decomposed on its own: an FRF of one direction needs only that direction's
+poles, and an output of another group is exactly 0.
+
+The sum is evaluated in real arithmetic (complex division costs several
+times a real one).  A conjugate pair of a real system is one term
+
+    R/(s - lambda) + conj(R)/(s - conj lambda) = (a s + b) / (s^2 + p s + q),
+
+a = 2 Re R, b = -2 Re(R conj lambda), p = -2 Re lambda, q = |lambda|^2; at
+s = i omega with A = q - omega^2 and B = p omega it is
+[(b A + a omega B) + i (a omega A - b B)] / (A^2 + B^2).  Any other pole
+(real, or of a complex K) is R (x + i y) with x + i y = 1/(i omega - lambda).
+All terms become rows of one real array Z(omega) (A/den, B/den, omega A/den,
+omega B/den per pair; 1/den and (omega - Im lambda)/den per other pole), and
+the real and imaginary parts of every requested FRF entry are one matrix
+product Z^T G with a constant coefficient matrix G: a handful of array
+operations per frequency block, whatever the number of entries.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..system import System, coupled_groups, state_matrix
+
+__all__ = ["ModalExpansion", "SELF_CHECK_RTOL", "cached_expansion"]
+
+#: Relative agreement with the direct solve required at the self-check's probe frequencies.
+SELF_CHECK_RTOL = 1e-9
+
+#: Largest 1-norm condition estimate of the eigenvectors for which the expansion is tried at all.
+_COND_LIMIT = 1e8
+
+
+def constant_groups(system: System) -> list[list[int]]:
+    """Groups of active DOFs coupled through the constant M, C, K (cached on the system)."""
+    groups = system.cache.get("constant-groups")
+    if groups is None:
+        M, C, K = system.constant_matrices()
+        groups = coupled_groups((M != 0) | (C != 0) | (K != 0))
+        system.cache["constant-groups"] = groups
+    return groups
+
+
+def _eig(A: np.ndarray):
+    """Eigenvalues, right eigenvectors and their inverse of a small matrix, as Python lists; None on failure.
+
+    LAPACK's geev and gesv called directly (``scipy.linalg.lapack``): on a 4x4 matrix the checks and
+    conversions of ``numpy.linalg.eig`` and ``inv`` cost several times the factorisations themselves.
+    """
+    from scipy.linalg import lapack
+
+    N = A.shape[0]
+    if A.dtype == complex:
+        w, _, vr, info = lapack.zgeev(A, compute_vl=0)
+        if info != 0:
+            return None
+        lam, V = w.tolist(), vr.tolist()
+    else:
+        wr, wi, _, vr, info = lapack.dgeev(A, compute_vl=0)
+        if info != 0:
+            return None
+        wi = wi.tolist()
+        lam = [complex(a, b) for a, b in zip(wr.tolist(), wi)]
+        V = vr.tolist()
+        j = 0
+        while j < N:  # a complex pair is stored as (re, im) in columns j, j+1
+            if wi[j] != 0.0 and j + 1 < N:
+                for row in V:
+                    row[j], row[j + 1] = complex(row[j], row[j + 1]), complex(row[j], -row[j + 1])
+                j += 2
+            else:
+                j += 1
+    _, _, W, info = lapack.zgesv(np.array(V, dtype=complex), _identity(N))
+    if info != 0:
+        return None
+    return lam, V, W.tolist()
+
+
+_IDENTITY = {}
+
+
+def _identity(N: int) -> np.ndarray:
+    """A read-only complex identity of order N (kept: zgesv does not overwrite its right-hand side by default)."""
+    eye = _IDENTITY.get(N)
+    if eye is None:
+        eye = _IDENTITY[N] = np.eye(N, dtype=complex)
+        eye.flags.writeable = False
+    return eye
+
+
+class ModalExpansion:
+    """Poles and residues of a constant system for chosen outputs and inputs, evaluated in real arithmetic.
+
+    Parameters
+    ----------
+    M, C, K : ndarray (n, n)
+        Constant matrices (M diagonal; K and C may be complex).
+    groups : list of list of int
+        Groups of DOFs that M, C, K couple (:func:`constant_groups`).
+    in_idx, out_idx : sequence of int
+        Input and output DOF indices.
+
+    Attributes
+    ----------
+    ok : bool
+        False when the eigenvectors of a group are too ill-conditioned to try
+        (the caller then solves directly).  The self-check against a direct
+        solve is made by :func:`cached_expansion`.
+    poles : ndarray
+        All poles used (rad/s), for the probe frequencies of the self-check.
+    """
+
+    #: Frequencies evaluated per block: on large grids the Z temporaries stay in cache
+    #: (bench/frf_grid.py measures the difference).
+    BLOCK = 4096
+
+    def __init__(self, M, C, K, groups, in_idx, out_idx):
+        # The matrices are small (a few DOFs per group): the set-up works on Python numbers, with numpy only
+        # for the eigen-decomposition and the inverse -- each array call costs more than the arithmetic.
+        nout, nin = len(out_idx), len(in_idx)
+        self.shape = (nout, nin)
+        nio = nout * nin
+        real_system = not (np.iscomplexobj(K) or np.iscomplexobj(C))
+        m_all = np.diagonal(M).tolist()
+        Kl, Cl = K.tolist(), C.tolist()
+        pairs, singles = [], []  # (lambda, residues over the nio entries) per pole
+        poles = []
+        self.ok = True
+        self._probe_scale = 0.0
+        for g in groups:
+            cols = [(c, g.index(j)) for c, j in enumerate(in_idx) if j in g]
+            rows = [(r, g.index(j)) for r, j in enumerate(out_idx) if j in g]
+            if not cols or not rows:
+                continue  # no input in this group, or no output: those entries are exactly 0
+            nb = len(g)
+            m = [m_all[j] for j in g]
+            A = [[0.0] * (2 * nb) for _ in range(2 * nb)]  # [[0, I], [-M^-1 K, -M^-1 C]]
+            for i, gi in enumerate(g):
+                A[i][nb + i] = 1.0
+                Ki, Ci, mi = Kl[gi], Cl[gi], m[i]
+                for j, gj in enumerate(g):
+                    A[nb + i][j] = -Ki[gj] / mi
+                    A[nb + i][nb + j] = -Ci[gj] / mi
+            found = _eig(np.array(A, dtype=complex if not real_system else float))
+            if found is None:
+                self.ok = False
+                return
+            lam, Vl, Wl = found
+            # conditioning in the 1-norm from the inverse needed anyway (no SVD): within 2n of the 2-norm one;
+            # the self-check judges the result itself
+            cond = max(sum(abs(row[r]) for row in Vl) for r in range(2 * nb)) * max(
+                sum(abs(row[r]) for row in Wl) for r in range(2 * nb)
+            )
+            if not cond < _COND_LIMIT:
+                self.ok = False
+                return
+            poles += lam
+            self._probe_scale = max(self._probe_scale, max(abs(x) for x in lam))
+            tol = 1e-12 * max(max(abs(x) for x in lam), 1.0)
+            upper = [r for r, x in enumerate(lam) if x.imag > tol]
+            real_roots = [r for r, x in enumerate(lam) if abs(x.imag) <= tol]
+            paired = real_system and 2 * len(upper) + len(real_roots) == len(lam)
+            for r in upper + real_roots if paired else range(len(lam)):
+                R = [0j] * nio  # R[(row, col)] = V[out, r] W[r, n + in] / m_in
+                for ro, lo in rows:
+                    v = Vl[lo][r]
+                    for co, li in cols:
+                        R[ro * nin + co] = v * Wl[r][nb + li] / m[li]
+                if paired and lam[r].imag > tol:
+                    pairs.append((lam[r], R))
+                else:
+                    singles.append((complex(lam[r].real, 0.0) if paired else lam[r], R))
+        self.poles = np.array(poles, dtype=complex)
+        self.npair, self.nsingle = npair, ns = len(pairs), len(singles)
+        # G: rows of Z -> columns (re, im) of every entry, interleaved so that Z^T G is the complex result
+        G = [[0.0] * (2 * nio) for _ in range(4 * npair + 2 * ns)]
+        for k, (lu, R) in enumerate(pairs):
+            for e, x in enumerate(R):
+                a, b = 2 * x.real, -2 * (x * lu.conjugate()).real
+                G[k][2 * e] = b  # A/den
+                G[npair + k][2 * e + 1] = -b  # B/den
+                G[2 * npair + k][2 * e + 1] = a  # omega A/den
+                G[3 * npair + k][2 * e] = a  # omega B/den
+        o = 4 * npair
+        for k, (ls, R) in enumerate(singles):
+            for e, x in enumerate(R):
+                G[o + k][2 * e] = -ls.real * x.real  # 1/den
+                G[o + k][2 * e + 1] = -ls.real * x.imag
+                G[o + ns + k][2 * e] = x.imag  # (omega - beta)/den
+                G[o + ns + k][2 * e + 1] = -x.real
+        self.G = np.array(G).reshape(4 * npair + 2 * ns, 2 * nio)
+        self.p = np.array([[-2 * lu.real] for lu, _ in pairs]).reshape(npair, 1)
+        self.q = np.array([[lu.real**2 + lu.imag**2] for lu, _ in pairs]).reshape(npair, 1)
+        self.alpha2 = np.array([[ls.real**2] for ls, _ in singles]).reshape(ns, 1)
+        self.beta = np.array([[ls.imag] for ls, _ in singles]).reshape(ns, 1)
+        # the sums divide by (q - w^2)^2 + (p w)^2 and alpha^2 + (w - beta)^2: zero only for p = 0 or alpha = 0
+        self._exact_zero_division = any(lu.real == 0 for lu, _ in pairs) or any(ls.real == 0 for ls, _ in singles)
+
+    @property
+    def probe_scale(self) -> float:
+        """The largest pole magnitude (rad/s): the probe frequencies of the self-check are multiples of it."""
+        return self._probe_scale
+
+    def __call__(self, omega) -> np.ndarray:
+        """H at ``omega`` (rad/s, 1-D): ndarray (nf, nout, nin) complex."""
+        omega = np.asarray(omega, dtype=float)
+        nf = omega.size
+        H = np.empty((nf, self.shape[0] * self.shape[1]), dtype=complex)
+        if not self.G.shape[0]:
+            H[...] = 0.0
+            return H.reshape(nf, *self.shape)
+        Hf = H.view(float)  # (nf, 2 nio): re, im interleaved
+        block = self.BLOCK
+        if self._exact_zero_division:
+            # a pole on the imaginary axis: H is unbounded exactly there (inf or nan, refused by rbh.frf)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                for a in range(0, nf, block):
+                    self._block(omega[a : a + block], Hf[a : a + block])
+        elif nf <= block:
+            self._block(omega, Hf)
+        else:
+            for a in range(0, nf, block):
+                self._block(omega[a : a + block], Hf[a : a + block])
+        return H.reshape(nf, *self.shape)
+
+    def _block(self, w, out):
+        nf, npair, ns = w.size, self.npair, self.nsingle
+        Z = np.empty((4 * npair + 2 * ns, nf))
+        if npair:
+            A, B = Z[:npair], Z[npair : 2 * npair]
+            np.subtract(self.q, w * w, out=A)
+            np.multiply(self.p, w, out=B)
+            den = A * A
+            den += B * B
+            A /= den  # den > 0 unless a pole lies on the imaginary axis (see _exact_zero_division)
+            B /= den
+            np.multiply(Z[: 2 * npair], w, out=Z[2 * npair : 4 * npair])
+        if ns:
+            S, V = Z[4 * npair : 4 * npair + ns], Z[4 * npair + ns :]
+            np.subtract(w, self.beta, out=V)
+            np.multiply(V, V, out=S)
+            S += self.alpha2
+            np.reciprocal(S, out=S)
+            V *= S
+        np.matmul(Z.T, self.G, out=out)
+
+
+def _probe_direct(M, C, K, groups, omega, in_idx, out_idx) -> np.ndarray:
+    """Direct solve of D(omega) X = E at a few frequencies, group by group (inf where D is singular).
+
+    All probes of a group are one block-diagonal system for one LAPACK call (a handful of DOFs: the
+    set-up is Python arithmetic).
+    """
+    from scipy.linalg import lapack
+
+    m, Kl, Cl = np.diagonal(M).tolist(), K.tolist(), C.tolist()
+    w_list = omega.tolist()
+    nw = len(w_list)
+    X = np.zeros((nw, len(out_idx), len(in_idx)), dtype=complex)
+    for g in groups:
+        cols = [(c, g.index(j)) for c, j in enumerate(in_idx) if j in g]
+        rows = [(r, g.index(j)) for r, j in enumerate(out_idx) if j in g]
+        if not cols or not rows:
+            continue
+        nb = len(g)
+        D = [[0j] * (nb * nw) for _ in range(nb * nw)]
+        E = [[0j] * (len(cols) * nw) for _ in range(nb * nw)]
+        for k, w in enumerate(w_list):
+            o = k * nb
+            for i, gi in enumerate(g):
+                Ki, Ci = Kl[gi], Cl[gi]
+                Di = D[o + i]
+                for j, gj in enumerate(g):
+                    Di[o + j] = Ki[gj] + 1j * w * Ci[gj]
+                Di[o + i] -= w * w * m[gi]
+            for c, (_, li) in enumerate(cols):
+                E[o + li][k * len(cols) + c] = 1.0
+        _, _, sol, info = lapack.zgesv(np.array(D), np.array(E))
+        if info != 0:  # singular at a probe frequency: the expansion cannot be verified there
+            return np.full(X.shape, np.inf + 0j)
+        sol = sol.tolist()
+        for k in range(nw):
+            for r, lo in rows:
+                for c, (cc, _) in enumerate(cols):
+                    X[k, r, cc] = sol[k * nb + lo][k * len(cols) + c]
+    return X
+
+
+def cached_expansion(system: System, in_idx, out_idx) -> "ModalExpansion | None":
+    """The self-checked modal expansion of a constant system for these DOFs, cached on it; None if unusable.
+
+    The self-check compares the expansion with a direct solve at 0, 0.5 and 2
+    times the largest pole magnitude (to :data:`SELF_CHECK_RTOL` of the
+    largest |H| there): an expansion that loses accuracy (nearly defective
+    eigenvalues) is refused, and the caller solves directly.
+    """
+    key = ("frf-expansion", tuple(in_idx), tuple(out_idx))
+    cache = system.cache
+    if key in cache:
+        return cache[key]
+    M, C, K = system.constant_matrices()
+    groups = constant_groups(system)
+    expansion = ModalExpansion(M, C, K, groups, in_idx, out_idx)
+    if expansion.ok:
+        probe = np.array([0.0, 0.5, 2.0]) * expansion.probe_scale
+        ref = _probe_direct(M, C, K, groups, probe, in_idx, out_idx).ravel().tolist()
+        got = expansion(probe).ravel().tolist()
+        # in Python numbers (a few entries); a singular probe (inf) or a nan anywhere fails the check
+        tol = SELF_CHECK_RTOL * (max(abs(b) for b in ref) or 1.0)
+        expansion.ok = math.isfinite(tol) and all(abs(a - b) <= tol for a, b in zip(got, ref))
+    cache[key] = expansion if expansion.ok else None
+    return cache[key]

@@ -1,0 +1,92 @@
+"""The receptance H(omega) = D(omega)^-1 of a system, by the method that suits it, chosen once per system.
+
+* undamped (C = 0, K real symmetric): the real modal sum of
+  :mod:`rbh.analysis.undamped` (unbounded exactly at a resonance);
+* constant coefficients: the self-checked modal expansion of
+  :mod:`rbh.analysis.modal_expansion` (poles and residues from one
+  eigen-decomposition per coupled group of DOFs);
+* frequency-dependent coefficients, or an expansion that fails its
+  self-check: the direct solve of :mod:`rbh.analysis.direct_frf`.
+
+The choice and everything it needs (eigen-decomposition, residues, DOF
+indices) are kept in the immutable system's :attr:`~rbh.system.System.cache`,
+so that a repeated call costs only the evaluation over the frequencies.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..system import System
+from .direct_frf import direct
+from .modal_expansion import cached_expansion
+from .undamped import is_undamped, undamped_receptance
+
+__all__ = ["receptance"]
+
+
+def _as_tuple(names) -> tuple:
+    return (names,) if isinstance(names, str) else tuple(names)
+
+
+class _Undamped:
+    """Plan: the real modal sum of an undamped system."""
+
+    def __init__(self, system, in_idx, out_idx):
+        self.system, self.in_idx, self.out_idx = system, list(in_idx), list(out_idx)
+
+    def __call__(self, omega):
+        # the state-space residues would leave a round-off imaginary part that blows up at the resonance
+        return undamped_receptance(self.system, omega, self.in_idx, self.out_idx).astype(complex)
+
+
+class _Direct:
+    """Plan: the direct solve at every frequency."""
+
+    def __init__(self, system, in_idx, out_idx):
+        self.system, self.in_idx, self.out_idx = system, list(in_idx), list(out_idx)
+
+    def __call__(self, omega):
+        return direct(self.system, omega, self.in_idx, self.out_idx)
+
+
+def plan(system: System, in_idx, out_idx):
+    """The evaluator ``plan(omega) -> H (nf, nout, nin)`` for these DOF indices, cached on the system."""
+    key = ("frf-plan", tuple(in_idx), tuple(out_idx))
+    found = system.cache.get(key)
+    if found is not None:
+        return found
+    if is_undamped(system):
+        found = _Undamped(system, in_idx, out_idx)
+    elif system.is_constant:
+        found = cached_expansion(system, in_idx, out_idx) or _Direct(system, in_idx, out_idx)
+    else:
+        found = _Direct(system, in_idx, out_idx)
+    system.cache[key] = found
+    return found
+
+
+def receptance_idx(system: System, omega: np.ndarray, in_idx, out_idx) -> np.ndarray:
+    """Receptance (m/N) at ``omega`` (rad/s, 1-D float array) for DOF indices: ndarray (nf, nout, nin)."""
+    return plan(system, in_idx, out_idx)(omega)
+
+
+def receptance(system: System, omega, inputs, outputs) -> np.ndarray:
+    """Receptance (m/N) of ``outputs`` to unit forces at ``inputs``: ndarray (nf, nout, nin).
+
+    Parameters
+    ----------
+    system : System
+    omega : array_like
+        Angular frequencies, rad/s.
+    inputs, outputs : str or sequence of str
+        DOF names.
+    """
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    key = ("frf-plan-names", _as_tuple(inputs), _as_tuple(outputs))
+    found = system.cache.get(key)
+    if found is None:
+        in_idx = [system.index(d, "input") for d in key[1]]
+        out_idx = [system.index(d, "output") for d in key[2]]
+        found = system.cache[key] = plan(system, in_idx, out_idx)
+    return found(omega)
