@@ -376,16 +376,19 @@ class System(Travels):
         # Python numbers: a 4-DOF model is a few dozen scalar additions, where array slices cost a call each
         n = self.n
         start = {d: i for i, d in enumerate(self.dofs) if d.startswith("x_")}
-        K = [[0j] * n for _ in range(n)]
-        C = [[0j] * n for _ in range(n)]
-        for link in self.links:
+        blocks = [(link, link.stiffness.constant, link.damping.constant) for link in self.links]
+        # complex only where a link is: Coefficient2x2 stores a constant without imaginary part as float
+        kinds = [any(x[w].dtype.kind == "c" for x in blocks) for w in (1, 2)]
+        K = [[0j if kinds[0] else 0.0] * n for _ in range(n)]
+        C = [[0j if kinds[1] else 0.0] * n for _ in range(n)]
+        for link, k_const, c_const in blocks:
             a = None if link.a is None else start.get("x_" + link.a)
             b = None if link.b is None else start.get("x_" + link.b)
-            for out, coef in ((K, link.stiffness), (C, link.damping)):
-                for i, row in enumerate(coef.constant.tolist()):
+            for out, const in ((K, k_const), (C, c_const)):
+                for i, row in enumerate(const.tolist()):
                     for j, v in enumerate(row):
                         if not v:
-                            continue  # adding 0 changes nothing (no -0.0 can arise from 0j)
+                            continue  # adding 0 changes nothing (no -0.0 can arise from +0)
                         if a is not None:
                             out[a + i][a + j] += v
                         if b is not None:
@@ -393,11 +396,9 @@ class System(Travels):
                         if a is not None and b is not None:
                             out[a + i][b + j] -= v
                             out[b + i][a + j] -= v
-        real = [all(v.imag == 0 for row in X for v in row) for X in (K, C)]
-        K, C = (
-            np.array([[v.real for v in row] for row in X] if r else X, dtype=float if r else complex).reshape(n, n)
-            for X, r in ((K, real[0]), (C, real[1]))
-        )
+        K, C = (np.array(X).reshape(n, n) for X in (K, C))
+        # complex parts that cancel in the sum leave a real matrix (as the links' own constants are stored)
+        K, C = (X.real.copy() if X.dtype.kind == "c" and not X.imag.any() else X for X in (K, C))
         out = (self.M, C, K)
         for a in out:
             a.flags.writeable = False
@@ -463,9 +464,14 @@ def coupled_groups(pattern) -> list[list[int]]:
     """Groups of indices coupled through the non-zero entries of a square ``pattern`` (connected components).
 
     ``pattern[j, k]`` or ``pattern[k, j]`` non-zero couples j and k; groups are ordered by their first index.
+    ``pattern`` is an array or nested lists.
     """
-    pattern = np.asarray(pattern) != 0
-    linked = (pattern | pattern.T).tolist()  # Python lists: a small graph is walked faster than with array calls
+    if isinstance(pattern, list):  # nested lists (a few DOFs): no array calls at all
+        n = len(pattern)
+        linked = [[bool(pattern[j][k] or pattern[k][j]) for k in range(n)] for j in range(n)]
+    else:
+        pattern = np.asarray(pattern) != 0
+        linked = (pattern | pattern.T).tolist()  # Python lists: a small graph is walked faster than with arrays
     n = len(linked)
     seen, groups = [False] * n, []
     for start in range(n):

@@ -118,12 +118,14 @@ def _xy_nodes(system: System):
     return system.cache[key]
 
 
-def direction_entries(system: System, omega: np.ndarray):
+def direction_entries(system: System, omega: np.ndarray, evaluate: bool = True):
     """Per direction (x, y), D's entries {(p, q): (nf,) complex} over free nodes p, q; None if x and y couple.
 
-    Also, per direction, the link values z = k + i omega c of the links to the
-    foundation, by link name (for the transmissibility).  Cached on the
-    system for the most recent grid of :data:`CACHE_POINTS` points.
+    Also, per direction, the link values z = k + i omega c (a number or an
+    (nf,) array) of the links to the foundation, by link (for the
+    transmissibility).  Cached on the system for the most recent grid of
+    :data:`CACHE_POINTS` points; ``evaluate=False`` returns only a cached
+    grid's values (None when this grid is not the one kept).
     """
     omega = np.asarray(omega, dtype=float)
     lo, hi = CACHE_POINTS
@@ -133,6 +135,8 @@ def direction_entries(system: System, omega: np.ndarray):
         key = omega.tobytes()
         if hit is not None and hit[0] == key:
             return hit[1]
+    if not evaluate:
+        return None
     out = _entries(system, omega)
     if use_cache:
         system.cache["frf-direction-entries"] = (key, out)
@@ -177,7 +181,7 @@ def _entries(system: System, omega: np.ndarray):
                 add((a, b), -z)
                 add((b, a), -z)
             if (a is None) != (b is None):
-                G[link.name] = z
+                G[id(link)] = z  # the system keeps its links alive: ids are stable
         for node, p in pos.items():
             add((p, p), -w2 * system.masses[node])
         for key, z in Z.items():  # every entry a contiguous (nf,) complex array

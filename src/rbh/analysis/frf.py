@@ -31,6 +31,7 @@ from ..frfdata import KINDS, FRFData, FRFSet
 from ..results import Result, finish_plot, plot_axes
 from ..system import System, dof_names
 from .direct_frf import direct as _direct
+from .direct_frf import direction_entries
 from .modal_expansion import SELF_CHECK_RTOL as _SELF_CHECK_RTOL  # noqa: F401 - kept for importers
 from .modal_expansion import ModalExpansion as _ModalExpansion  # noqa: F401 - the block size lives there
 from .receptance import receptance, receptance_idx as _receptance_idx
@@ -274,8 +275,15 @@ def _transmissibility(system: System, omega, in_idx, out_dirs) -> np.ndarray:
     dof_idx = [system.dofs.index(d) for node in nodes for d in dof_names(node)]
     Hn = _receptance_idx(system, omega, in_idx, dof_idx)  # (nf, 2*nnodes, nin)
     F = np.zeros((omega.size, 2, len(in_idx)), dtype=complex)
+    # a frequency-dependent model's ground-link values z = k + i omega c per direction, already evaluated
+    # for the receptance on a grid it keeps (the layer law is not evaluated twice)
+    kept = None if system.is_constant else direction_entries(system, omega, evaluate=False)
     for link, node in ground:
         k = nodes.index(node)
+        if kept is not None and id(link) in kept[1][0]:
+            for axis in (0, 1):
+                F[:, axis, :] += np.reshape(kept[1][axis][id(link)], (-1, 1)) * Hn[:, 2 * k + axis, :]
+            continue
         Z = link.stiffness(omega) + 1j * omega[:, None, None] * link.damping(omega)
         F += Z @ Hn[:, 2 * k : 2 * k + 2, :]
     return F[:, out_dirs, :]

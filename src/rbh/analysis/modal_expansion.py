@@ -47,14 +47,26 @@ SELF_CHECK_RTOL = 1e-9
 _COND_LIMIT = 1e8
 
 
+def _constant_lists(system: System):
+    """(diag M, K, C) of a constant system as Python lists, and the groups of DOFs they couple (cached).
+
+    The set-up of the expansion works on Python numbers: for a few DOFs each array call costs more than
+    the arithmetic it does.
+    """
+    found = system.cache.get("constant-lists")
+    if found is None:
+        M, C, K = system.constant_matrices()
+        m, Kl, Cl = np.diagonal(M).tolist(), K.tolist(), C.tolist()
+        n = len(m)
+        # M is diagonal: K and C alone couple DOFs
+        linked = [[bool(Kl[i][j] or Cl[i][j]) for j in range(n)] for i in range(n)]
+        found = system.cache["constant-lists"] = (m, Kl, Cl, coupled_groups(linked))
+    return found
+
+
 def constant_groups(system: System) -> list[list[int]]:
     """Groups of active DOFs coupled through the constant M, C, K (cached on the system)."""
-    groups = system.cache.get("constant-groups")
-    if groups is None:
-        M, C, K = system.constant_matrices()
-        groups = coupled_groups((M != 0) | (C != 0) | (K != 0))
-        system.cache["constant-groups"] = groups
-    return groups
+    return _constant_lists(system)[3]
 
 
 def _eig(A: np.ndarray):
@@ -130,15 +142,14 @@ class ModalExpansion:
     #: (bench/frf_grid.py measures the difference).
     BLOCK = 4096
 
-    def __init__(self, M, C, K, groups, in_idx, out_idx):
+    def __init__(self, M, C, K, groups, in_idx, out_idx, lists=None):
         # The matrices are small (a few DOFs per group): the set-up works on Python numbers, with numpy only
         # for the eigen-decomposition and the inverse -- each array call costs more than the arithmetic.
         nout, nin = len(out_idx), len(in_idx)
         self.shape = (nout, nin)
         nio = nout * nin
         real_system = not (np.iscomplexobj(K) or np.iscomplexobj(C))
-        m_all = np.diagonal(M).tolist()
-        Kl, Cl = K.tolist(), C.tolist()
+        m_all, Kl, Cl = lists if lists is not None else (np.diagonal(M).tolist(), K.tolist(), C.tolist())
         pairs, singles = [], []  # (lambda, residues over the nio entries) per pole
         poles = []
         self.ok = True
@@ -205,10 +216,12 @@ class ModalExpansion:
                 G[o + ns + k][2 * e] = x.imag  # (omega - beta)/den
                 G[o + ns + k][2 * e + 1] = -x.real
         self.G = np.array(G).reshape(4 * npair + 2 * ns, 2 * nio)
-        self.p = np.array([[-2 * lu.real] for lu, _ in pairs]).reshape(npair, 1)
-        self.q = np.array([[lu.real**2 + lu.imag**2] for lu, _ in pairs]).reshape(npair, 1)
-        self.alpha2 = np.array([[ls.real**2] for ls, _ in singles]).reshape(ns, 1)
-        self.beta = np.array([[ls.imag] for ls, _ in singles]).reshape(ns, 1)
+        if npair:  # column vectors: broadcast along the contiguous frequency axis
+            pq = np.array([[-2 * lu.real for lu, _ in pairs], [lu.real**2 + lu.imag**2 for lu, _ in pairs]])
+            self.p, self.q = pq[0][:, None], pq[1][:, None]
+        if ns:
+            ab = np.array([[ls.real**2 for ls, _ in singles], [ls.imag for ls, _ in singles]])
+            self.alpha2, self.beta = ab[0][:, None], ab[1][:, None]
         # the sums divide by (q - w^2)^2 + (p w)^2 and alpha^2 + (w - beta)^2: zero only for p = 0 or alpha = 0
         self._exact_zero_division = any(lu.real == 0 for lu, _ in pairs) or any(ls.real == 0 for ls, _ in singles)
 
@@ -261,68 +274,82 @@ class ModalExpansion:
         np.matmul(Z.T, self.G, out=out)
 
 
-def _probe_direct(M, C, K, groups, omega, in_idx, out_idx) -> np.ndarray:
-    """Direct solve of D(omega) X = E at a few frequencies, group by group (inf where D is singular).
+def _probe_direct(M, C, K, groups, omega, in_idx, out_idx, lists=None) -> list:
+    """Direct solve of D(omega) X = E at a few frequencies, group by group: X flattened (nw, nout, nin).
 
-    All probes of a group are one block-diagonal system for one LAPACK call (a handful of DOFs: the
-    set-up is Python arithmetic).
+    A handful of DOFs: the set-up is Python arithmetic, a 2x2 group is inverted in closed form, a larger
+    one with all probes as one block-diagonal system in one LAPACK call.  inf where D is singular.
     """
-    from scipy.linalg import lapack
-
-    m, Kl, Cl = np.diagonal(M).tolist(), K.tolist(), C.tolist()
+    m, Kl, Cl = lists if lists is not None else (np.diagonal(M).tolist(), K.tolist(), C.tolist())
     w_list = omega.tolist()
-    nw = len(w_list)
-    X = np.zeros((nw, len(out_idx), len(in_idx)), dtype=complex)
+    nw, nout, nin = len(w_list), len(out_idx), len(in_idx)
+    X = [0j] * (nw * nout * nin)
     for g in groups:
         cols = [(c, g.index(j)) for c, j in enumerate(in_idx) if j in g]
         rows = [(r, g.index(j)) for r, j in enumerate(out_idx) if j in g]
         if not cols or not rows:
             continue
         nb = len(g)
-        D = [[0j] * (nb * nw) for _ in range(nb * nw)]
-        E = [[0j] * (len(cols) * nw) for _ in range(nb * nw)]
-        for k, w in enumerate(w_list):
-            o = k * nb
+        blocks = []
+        for w in w_list:
+            Dw = [[Kl[gi][gj] + 1j * w * Cl[gi][gj] for gj in g] for gi in g]
             for i, gi in enumerate(g):
-                Ki, Ci = Kl[gi], Cl[gi]
-                Di = D[o + i]
-                for j, gj in enumerate(g):
-                    Di[o + j] = Ki[gj] + 1j * w * Ci[gj]
-                Di[o + i] -= w * w * m[gi]
-            for c, (_, li) in enumerate(cols):
-                E[o + li][k * len(cols) + c] = 1.0
-        _, _, sol, info = lapack.zgesv(np.array(D), np.array(E))
-        if info != 0:  # singular at a probe frequency: the expansion cannot be verified there
-            return np.full(X.shape, np.inf + 0j)
-        sol = sol.tolist()
+                Dw[i][i] -= w * w * m[gi]
+            blocks.append(Dw)
+        if nb == 2:
+            inv = []
+            for (a, b), (c, d) in blocks:
+                det = a * d - b * c
+                inv.append([[d / det, -b / det], [-c / det, a / det]] if det != 0 else [[complex("inf")] * 2] * 2)
+        else:
+            from scipy.linalg import lapack
+
+            D = np.zeros((nb * nw, nb * nw), dtype=complex)
+            for k, Dw in enumerate(blocks):
+                D[k * nb : (k + 1) * nb, k * nb : (k + 1) * nb] = Dw
+            _, _, sol, info = lapack.zgesv(D, np.eye(nb * nw, dtype=complex))
+            if info != 0:  # singular at a probe frequency: the expansion cannot be verified there
+                return [complex("inf")] * len(X)
+            sol = sol.tolist()
+            inv = [[row[k * nb : (k + 1) * nb] for row in sol[k * nb : (k + 1) * nb]] for k in range(nw)]
         for k in range(nw):
             for r, lo in rows:
-                for c, (cc, _) in enumerate(cols):
-                    X[k, r, cc] = sol[k * nb + lo][k * len(cols) + c]
+                for c, li in cols:
+                    X[(k * nout + r) * nin + c] = inv[k][lo][li]
     return X
 
 
-def cached_expansion(system: System, in_idx, out_idx) -> "ModalExpansion | None":
+def cached_expansion(system: System, in_idx, out_idx, omega=None):
     """The self-checked modal expansion of a constant system for these DOFs, cached on it; None if unusable.
 
     The self-check compares the expansion with a direct solve at 0, 0.5 and 2
     times the largest pole magnitude (to :data:`SELF_CHECK_RTOL` of the
     largest |H| there): an expansion that loses accuracy (nearly defective
     eigenvalues) is refused, and the caller solves directly.
+
+    With ``omega`` (rad/s), returns ``(expansion, H)``: the probes are
+    evaluated together with these frequencies (one pass instead of two), and
+    ``H`` is the receptance there (None when the expansion is refused).
     """
     key = ("frf-expansion", tuple(in_idx), tuple(out_idx))
     cache = system.cache
     if key in cache:
-        return cache[key]
+        found = cache[key]
+        return found if omega is None else (found, None if found is None else found(omega))
     M, C, K = system.constant_matrices()
-    groups = constant_groups(system)
-    expansion = ModalExpansion(M, C, K, groups, in_idx, out_idx)
+    *lists, groups = _constant_lists(system)
+    expansion = ModalExpansion(M, C, K, groups, in_idx, out_idx, lists)
+    H = None
     if expansion.ok:
         probe = np.array([0.0, 0.5, 2.0]) * expansion.probe_scale
-        ref = _probe_direct(M, C, K, groups, probe, in_idx, out_idx).ravel().tolist()
-        got = expansion(probe).ravel().tolist()
+        ref = _probe_direct(M, C, K, groups, probe, in_idx, out_idx, lists)
+        if omega is None:
+            got = expansion(probe)
+        else:
+            both = expansion(np.concatenate([probe, omega]))
+            got, H = both[:3], both[3:]
         # in Python numbers (a few entries); a singular probe (inf) or a nan anywhere fails the check
         tol = SELF_CHECK_RTOL * (max(abs(b) for b in ref) or 1.0)
-        expansion.ok = math.isfinite(tol) and all(abs(a - b) <= tol for a, b in zip(got, ref))
-    cache[key] = expansion if expansion.ok else None
-    return cache[key]
+        expansion.ok = math.isfinite(tol) and all(abs(a - b) <= tol for a, b in zip(got.ravel().tolist(), ref))
+    found = cache[key] = expansion if expansion.ok else None
+    return found if omega is None else (found, H if found is not None else None)

@@ -50,25 +50,28 @@ class _Direct:
         return direct(self.system, omega, self.in_idx, self.out_idx)
 
 
-def plan(system: System, in_idx, out_idx):
-    """The evaluator ``plan(omega) -> H (nf, nout, nin)`` for these DOF indices, cached on the system."""
+def _plan_and_evaluate(system: System, in_idx, out_idx, omega):
+    """(plan, H at omega) for these DOF indices: the plan made, cached on the system, and evaluated once."""
     key = ("frf-plan", tuple(in_idx), tuple(out_idx))
     found = system.cache.get(key)
     if found is not None:
-        return found
+        return found, found(omega)
+    H = None
     if is_undamped(system):
         found = _Undamped(system, in_idx, out_idx)
     elif system.is_constant:
-        found = cached_expansion(system, in_idx, out_idx) or _Direct(system, in_idx, out_idx)
+        # the self-check's probe frequencies are evaluated together with these
+        found, H = cached_expansion(system, in_idx, out_idx, omega)
+        found = found or _Direct(system, in_idx, out_idx)
     else:
         found = _Direct(system, in_idx, out_idx)
     system.cache[key] = found
-    return found
+    return found, found(omega) if H is None else H
 
 
 def receptance_idx(system: System, omega: np.ndarray, in_idx, out_idx) -> np.ndarray:
     """Receptance (m/N) at ``omega`` (rad/s, 1-D float array) for DOF indices: ndarray (nf, nout, nin)."""
-    return plan(system, in_idx, out_idx)(omega)
+    return _plan_and_evaluate(system, in_idx, out_idx, omega)[1]
 
 
 def receptance(system: System, omega, inputs, outputs) -> np.ndarray:
@@ -85,8 +88,10 @@ def receptance(system: System, omega, inputs, outputs) -> np.ndarray:
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     key = ("frf-plan-names", _as_tuple(inputs), _as_tuple(outputs))
     found = system.cache.get(key)
-    if found is None:
-        in_idx = [system.index(d, "input") for d in key[1]]
-        out_idx = [system.index(d, "output") for d in key[2]]
-        found = system.cache[key] = plan(system, in_idx, out_idx)
-    return found(omega)
+    if found is not None:
+        return found(omega)
+    in_idx = [system.index(d, "input") for d in key[1]]
+    out_idx = [system.index(d, "output") for d in key[2]]
+    found, H = _plan_and_evaluate(system, in_idx, out_idx, omega)
+    system.cache[key] = found
+    return H

@@ -39,7 +39,7 @@ def is_undamped(system: System) -> bool:
     if cached is not None:
         return cached
     _, C, K = system.constant_matrices()
-    if np.iscomplexobj(K) or np.any(C != 0):
+    if C.any() or np.iscomplexobj(K):
         out = False
     else:
         scale = float(np.max(np.abs(K)))
