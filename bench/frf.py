@@ -151,7 +151,9 @@ def main(sizes=(2_000, 200_000)):
         row(npts, "paper: rbh cold cache", cw, cc, bc)
         row(npts, "paper: rbh fresh System", fw, fc, bc)
         row(npts, "paper: batched numpy.linalg.solve", bw, bc, bc)
-        print(f"{npts:>8} {'paper: naive solve loop':<40} {nl / nw:>11.3e} {nl / nc:>11.3e} {bc / npts * nl / nc:>9.2f}x")
+        print(
+            f"{npts:>8} {'paper: naive solve loop':<40} {nl / nw:>11.3e} {nl / nc:>11.3e} {bc / npts * nl / nc:>9.2f}x"
+        )
         err = max(np.max(np.abs(H[:nl] - Hn) / np.abs(Hn)), np.max(np.abs(H - Hb) / np.abs(Hb)))
         print(f"{npts:>8} paper: max relative difference to the solves {err:.1e}")
         status |= err > 1e-10

@@ -232,7 +232,9 @@ def _direct_xy(system: System, omega: np.ndarray, in_idx, out_idx) -> "np.ndarra
     if ent is None:
         return None
     for a in range(0, nf, BLOCK):
-        _solve([{k: v[a : a + BLOCK] for k, v in Z.items()} for Z in ent[0]], len(pos), in_idx, out_idx, X[a : a + BLOCK])
+        _solve(
+            [{k: v[a : a + BLOCK] for k, v in Z.items()} for Z in ent[0]], len(pos), in_idx, out_idx, X[a : a + BLOCK]
+        )
     return X
 
 

@@ -30,7 +30,7 @@ from ..errors import InputError
 from ..frfdata import KINDS, FRFData, FRFSet
 from ..results import Result, finish_plot, plot_axes
 from ..system import System, dof_names
-from .direct_frf import direct as _direct
+from .direct_frf import direct as _direct  # noqa: F401 - re-exported (tests solve directly through it)
 from .direct_frf import direction_entries
 from .modal_expansion import SELF_CHECK_RTOL as _SELF_CHECK_RTOL  # noqa: F401 - kept for importers
 from .modal_expansion import ModalExpansion as _ModalExpansion  # noqa: F401 - the block size lives there

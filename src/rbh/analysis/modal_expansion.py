@@ -36,7 +36,7 @@ import math
 
 import numpy as np
 
-from ..system import System, coupled_groups, state_matrix
+from ..system import System, coupled_groups
 
 __all__ = ["ModalExpansion", "SELF_CHECK_RTOL", "cached_expansion"]
 
