@@ -248,3 +248,16 @@ def test_transmissibility_of_a_frequency_dependent_layer_is_k_times_receptance()
     Hoo = _dense(system, w, ["y_i"], ["y_o"])[:, 0, 0]
     ks = system.link("support").stiffness(w)[:, 1, 1]
     assert np.max(np.abs(T - ks * Hoo) / np.abs(ks * Hoo)) < RTOL
+
+
+def test_kept_grids_are_evaluated_in_blocks_and_joined(monkeypatch):
+    monkeypatch.setattr(direct_frf, "BLOCK", 300)
+    system = _config_system(BUSHING)
+    f = np.linspace(1.0, 300.0, 2000)
+    w = 2 * np.pi * f
+    H = receptance(system, w, ["y_i"], ["y_o", "y_i"])
+    assert "frf-direction-entries" in system.cache  # kept, though evaluated in 7 blocks
+    assert _pointwise(H, _dense(system, w, ["y_i"], ["y_o", "y_i"])) < RTOL
+    T = rbh.frf(system, "y_i", "y", f, kind="transmissibility").H[:, 0, 0]
+    ks = system.link("support").stiffness(w)[:, 1, 1]
+    assert np.max(np.abs(T - ks * H[:, 0, 0]) / np.abs(ks * H[:, 0, 0])) < RTOL

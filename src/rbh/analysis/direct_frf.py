@@ -123,8 +123,9 @@ def direction_entries(system: System, omega: np.ndarray, evaluate: bool = True):
 
     Also, per direction, the link values z = k + i omega c (a number or an
     (nf,) array) of the links to the foundation, by link (for the
-    transmissibility).  Cached on the system for the most recent grid of
-    :data:`CACHE_POINTS` points; ``evaluate=False`` returns only a cached
+    transmissibility), keyed by ``id(link)``.  Cached on the system for the
+    most recent grid of :data:`CACHE_POINTS` points, evaluated in blocks of
+    :data:`BLOCK` frequencies; ``evaluate=False`` returns only a cached
     grid's values (None when this grid is not the one kept).
     """
     omega = np.asarray(omega, dtype=float)
@@ -137,10 +138,31 @@ def direction_entries(system: System, omega: np.ndarray, evaluate: bool = True):
             return hit[1]
     if not evaluate:
         return None
-    out = _entries(system, omega)
+    out = _entries_in_blocks(system, omega)
     if use_cache:
         system.cache["frf-direction-entries"] = (key, out)
     return out
+
+
+def _entries_in_blocks(system: System, omega: np.ndarray):
+    """:func:`_entries` over blocks of :data:`BLOCK` frequencies, joined: a law's temporaries stay bounded
+    (the rectangular pad's series makes (nf, terms) complex arrays)."""
+    nf = omega.size
+    if nf <= BLOCK:
+        return _entries(system, omega)
+    parts = []
+    for a in range(0, nf, BLOCK):
+        part = _entries(system, omega[a : a + BLOCK])
+        if part is None:
+            return None
+        parts.append(part)
+
+    def join(values):
+        return values[0] if np.ndim(values[0]) == 0 else np.concatenate(values)
+
+    axes = [{key: join([p[0][axis][key] for p in parts]) for key in parts[0][0][axis]} for axis in (0, 1)]
+    ground = [{key: join([p[1][axis][key] for p in parts]) for key in parts[0][1][axis]} for axis in (0, 1)]
+    return axes, ground
 
 
 def _entries(system: System, omega: np.ndarray):

@@ -109,8 +109,10 @@ DEFAULT_LAW = "thin-layer"
 def _h(z):
     """3 (1 - tanh z / z) / z^2, -> 1 for z -> 0 (complex, vectorised)."""
     z = np.asarray(z, dtype=complex)
-    out = np.empty(z.shape, dtype=complex)
     small = np.abs(z) < 0.05
+    if not small.any():  # the usual case over a frequency grid: no masked copies
+        return 3 * (1 - _tanh(z) / z) / (z * z)
+    out = np.empty(z.shape, dtype=complex)
     zs = z[small] ** 2
     out[small] = 1 - 2 * zs / 5 + 17 * zs**2 / 105 - 62 * zs**3 / 945
     zl = z[~small]
@@ -122,6 +124,8 @@ def _tanh(z):
     """tanh of complex z without overflow for large |Re z|."""
     z = np.asarray(z, dtype=complex)
     big = np.abs(z.real) > 20
+    if not big.any():
+        return np.tanh(z)
     out = np.empty(z.shape, dtype=complex)
     out[big] = np.sign(z.real[big])
     out[~big] = np.tanh(z[~big])
