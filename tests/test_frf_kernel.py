@@ -261,3 +261,8 @@ def test_kept_grids_are_evaluated_in_blocks_and_joined(monkeypatch):
     T = rbh.frf(system, "y_i", "y", f, kind="transmissibility").H[:, 0, 0]
     ks = system.link("support").stiffness(w)[:, 1, 1]
     assert np.max(np.abs(T - ks * H[:, 0, 0]) / np.abs(ks * H[:, 0, 0])) < RTOL
+
+
+def test_a_non_finite_model_is_not_expanded_but_solved_directly():
+    system = _chain(cs=np.inf)
+    assert modal_expansion.cached_expansion(system, [1], [3]) is None

@@ -78,6 +78,8 @@ def _eig(A: np.ndarray):
     from scipy.linalg import lapack
 
     N = A.shape[0]
+    if not np.isfinite(A).all():  # LAPACK is not asked about inf or nan (numpy.linalg refuses them too)
+        return None
     if A.dtype == complex:
         w, _, vr, info = lapack.zgeev(A, compute_vl=0)
         if info != 0:
@@ -127,6 +129,8 @@ class ModalExpansion:
         Groups of DOFs that M, C, K couple (:func:`constant_groups`).
     in_idx, out_idx : sequence of int
         Input and output DOF indices.
+    lists : tuple, optional
+        (diag M, K, C) as Python lists (:func:`_constant_lists`), when already made.
 
     Attributes
     ----------
