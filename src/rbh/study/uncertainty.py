@@ -221,7 +221,7 @@ def sample_unit(n: int, d: int, method: str, seed: int | None) -> np.ndarray:
 
     with warnings.catch_warnings():
         # balance properties need n = 2^m; other n are still a valid (less balanced) scrambled sequence
-        warnings.simplefilter("ignore", UserWarning)
+        warnings.filterwarnings("ignore", message="The balance properties of Sobol", category=UserWarning)
         return qmc.Sobol(d, scramble=True, seed=rng).random(n)
 
 
