@@ -7,14 +7,20 @@ Inputs may be bare numbers (taken as SI) or strings with units such as
 from __future__ import annotations
 
 import math
+import os
 import re
+import sys
+import warnings
 from functools import lru_cache
+from pathlib import Path
 
 from .errors import InputError
 
 __all__ = [
+    "CACHE_ENV",
     "DIMENSIONS",
     "MAX_TEXT",
+    "cache_folder",
     "parse_quantity",
     "parse_speed",
     "parse_value",
@@ -84,13 +90,165 @@ _EXAMPLES = {
 }
 
 
+#: Environment variable: the directory of the unit registry's disk cache, or ``off`` (also ``0``, ``no``,
+#: ``false``, empty) for none.  Unset: ``rbh/pint`` in the user's cache directory (platformdirs).
+CACHE_ENV = "RBH_UNIT_CACHE"
+#: written last into a cache directory before it is renamed into place: its presence means "complete"
+_COMPLETE = "complete"
+#: pint's optional interop that rbh never uses and whose import costs more than pint's own (see _import_pint)
+_PINT_OPTIONAL = ("dask",)
+
+
 @lru_cache(maxsize=1)
 def registry():
-    """The pint unit registry (created on first use: importing pint is slow)."""
-    import pint
+    """The pint unit registry, created on first use (importing pint and parsing its definitions is slow).
 
-    ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
-    return ureg
+    The parsed definitions are read from pint's disk cache (``cache_folder`` of
+    :class:`pint.UnitRegistry`) in :func:`cache_folder`, which the first run
+    fills: building the registry then costs a few hundredths of a second
+    instead of half a second.  A cache that cannot be read or written is left
+    alone with a warning, and the definitions are parsed as without one.
+    """
+    pint = _import_pint()
+    folder = cache_folder()
+    if folder is None:
+        return _new_registry(pint, None)
+    try:
+        return _cached_registry(pint, folder)
+    except Exception as exc:  # an unwritable directory, a damaged pickle (any of pickle's many error types)
+        warnings.warn(
+            f"the unit cache in {folder} is not usable ({type(exc).__name__}: {exc}); units are read without it "
+            f"(set {CACHE_ENV} to another directory, or to 'off')",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return _new_registry(pint, None)
+
+
+def cache_folder() -> Path | None:
+    """The directory of the unit registry's disk cache (:data:`CACHE_ENV`), or None for no cache.
+
+    The cache holds pickles of pint's parsed definition files, named by a hash
+    of their content, pint's and Python's versions; it is loaded with
+    :mod:`pickle`, so it must be a directory only its user writes (the
+    default, in the user's own cache directory, is).
+    """
+    value = os.environ.get(CACHE_ENV)
+    if value is None:
+        import platformdirs
+
+        return platformdirs.user_cache_path("rbh", appauthor=False) / "pint"
+    if value.strip().lower() in ("", "0", "off", "no", "false"):
+        return None
+    return Path(value).expanduser()
+
+
+def _new_registry(pint, folder: Path | None):
+    return pint.UnitRegistry(autoconvert_offset_to_baseunit=True, cache_folder=folder)
+
+
+def _cached_registry(pint, folder: Path):
+    """The registry from the complete cache in ``folder``, which is made first if there is none.
+
+    pint writes its cache files in place, so that a process killed while
+    writing, or one reading while another writes, would leave or see half a
+    pickle.  The cache is therefore written into a new temporary directory and
+    renamed into place whole, once complete; of processes racing to make it,
+    the first rename wins and the others discard theirs.
+    """
+    slot = folder / f"pint-{pint.__version__}"
+    if not (slot / _COMPLETE).is_file():
+        import shutil
+        import tempfile
+
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{slot.name}-", dir=folder))
+        try:
+            _new_registry(pint, tmp)
+            (tmp / _COMPLETE).write_text(f"pint {pint.__version__}, python {sys.version.split()[0]}\n")
+            try:
+                tmp.rename(slot)
+            except OSError:
+                if not (slot / _COMPLETE).is_file():  # not another process's cache in place: a real failure
+                    raise
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp)
+    return _new_registry(pint, slot)
+
+
+def _import_pint():
+    """``import pint``, without the dask interop pint imports whenever dask is installed.
+
+    ``pint.compat`` imports ``dask.base`` (pint < 0.24: ``dask.array``) as soon
+    as dask is installed (rbh[sweep]), which takes longer than pint itself;
+    rbh never puts a dask array into a pint Quantity.  Unless dask is already
+    imported, it is therefore hidden while pint is imported, by the import
+    system's own marker for a missing module (``sys.modules[name] = None``:
+    ``import`` raises ImportError, ``importlib.util.find_spec`` returns None),
+    and the marker is removed at once: dask imports normally afterwards.
+    pint's dask facet (``Quantity.compute`` etc., and ``__dask_graph__``,
+    which dask asks of every task argument) then gets stand-ins that import
+    dask on first use, as pint's own stand-in for ``dask.array`` does, so that
+    Quantities still behave in dask as with an eager import (checked in
+    tests/test_units_startup.py against a process that imported dask first).
+    """
+    if "pint" in sys.modules:
+        return sys.modules["pint"]
+    hidden = [name for name in _PINT_OPTIONAL if name not in sys.modules]
+    for name in hidden:
+        sys.modules[name] = None
+    try:
+        import pint
+    finally:
+        for name in hidden:
+            if name in sys.modules and sys.modules[name] is None:
+                del sys.modules[name]
+    if hidden:
+        from importlib.util import find_spec
+
+        if find_spec("dask") is not None:
+            _lazy_dask_facet(pint)
+    return pint
+
+
+class _LazyModule:
+    """Stands for a module in pint's dask facet; imports it on first attribute access."""
+
+    def __init__(self, name: str):
+        self._name = name
+
+    def __getattr__(self, attr):
+        import importlib
+
+        return getattr(importlib.import_module(self._name), attr)
+
+
+def _lazy_function(module: str, name: str):
+    def call(*args, **kwargs):
+        import importlib
+
+        return getattr(importlib.import_module(module), name)(*args, **kwargs)
+
+    call.__name__ = call.__qualname__ = name
+    return call
+
+
+def _lazy_dask_facet(pint) -> None:
+    """Give pint's dask facet what an import with dask present gives it, imported on first use."""
+    import importlib
+
+    stand_ins = {
+        "dask_array": _LazyModule("dask.array"),
+        **{name: _lazy_function("dask.base", name) for name in ("compute", "persist", "visualize")},
+    }
+    for module_name in ("pint.compat", "pint.facets.dask"):
+        module = importlib.import_module(module_name)
+        for attr, value in stand_ins.items():
+            if getattr(module, attr, value) is None:  # only what the hidden import left unset
+                setattr(module, attr, value)
+    if getattr(pint.compat, "HAS_DASK", None) is False:
+        pint.compat.HAS_DASK = True
 
 
 def _parse_cached(text: str, field: str, dimension: str, expected: str) -> float:
