@@ -88,7 +88,7 @@ out = {{
     "sum_m": float((qa.sum().to("m")).compute().magnitude),
     "scalar_compute": scalar_compute,
     "tokens_differ": tokenize(q) != tokenize(ureg.Quantity(3.0, "mm")),
-    "has_dask": __import__("pint").compat.HAS_DASK,
+    "has_dask": getattr(__import__("pint").compat, "HAS_DASK", "absent"),
 }}
 print(json.dumps(out))
 """
@@ -100,7 +100,8 @@ def test_pint_quantities_behave_in_dask_as_with_an_eager_import():
     eager = _fresh(_IN_DASK.format(dask_first="import dask"))
     assert deferred == eager
     # and what both say is right: the independent facts
-    assert deferred["hidden_left"] is False and deferred["found"] is True and deferred["has_dask"] is True
+    assert deferred["hidden_left"] is False and deferred["found"] is True
+    assert deferred["has_dask"] in (True, "absent")  # pint < 0.24 has no such flag
     assert deferred["scalar_is_collection"] is False and deferred["array_is_collection"] is True
     assert deferred["delayed_m"] == pytest.approx(0.002, rel=1e-12)
     assert deferred["computed"] == ["millimeter", [0.0, 1.0, 2.0, 3.0], "ndarray"]
