@@ -7,6 +7,7 @@ every module's own ``add_parser``.
 """
 
 import argparse
+import functools
 import json
 import os
 import subprocess
@@ -201,3 +202,66 @@ def test_a_command_missing_from_the_index_is_built_from_its_module(monkeypatch):
     parser = cli.build_parser(())
     assert "natural frequencies, damping ratios and mode shapes" in parser.format_help()
     assert parser.parse_args(["modal", "paper", "--json"]).func.__module__ == "rbh.commands.modal"
+
+
+# --- a one-design command's cold start: only its own numerics (issue 12, the coldstart branch) ---
+
+#: the one-design commands users type most, the built-in example each runs on, and the scipy sub-package it needs
+#: (beyond the top-level package, which pint imports): the 4-DOF static solve none, the modes scipy.linalg's
+#: eigensolvers, the FRF's peaks a bounded scalar minimiser and the Hertz contact a root finder (scipy.optimize).
+#: A command that comes to need more changes this table, with the reason.
+ONE_DESIGN = {
+    "static": ("paper", None),
+    "modal": ("paper", "scipy.linalg"),
+    "layer": ("paper", "scipy.linalg"),
+    "frf": ("paper", "scipy.optimize"),
+    "bearing": ("bearing_6312", "scipy.optimize"),
+}
+#: what no one-design analysis needs unless a plot is asked for: plotting, symbolic algebra, labelled arrays,
+#: the cluster (which pint would import for its dask interop, see rbh.units), sensitivity indices, UFF files
+NOT_FOR_ONE_DESIGN = ("matplotlib", "sympy", "xarray", "dask", "distributed", "SALib", "pandas", "pyuff")
+#: scipy's sub-packages, as far as a one-design command could reach them
+SCIPY_PACKAGES = (
+    "scipy.linalg",
+    "scipy.optimize",
+    "scipy.special",
+    "scipy.sparse",
+    "scipy.integrate",
+    "scipy.interpolate",
+    "scipy.signal",
+    "scipy.stats",
+    "scipy.fft",
+    "scipy.spatial",
+)
+
+
+@functools.lru_cache
+def _scipy_packages(package: str | None) -> frozenset[str]:
+    """The scipy sub-packages a fresh ``import PACKAGE`` loads (scipy.optimize brings scipy.linalg, .special ...)."""
+    if package is None:
+        return frozenset()
+    code = f"import json, sys, {package}\nprint(json.dumps([m for m in {SCIPY_PACKAGES!r} if m in sys.modules]))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    return frozenset(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+@pytest.mark.parametrize("command", sorted(ONE_DESIGN))
+def test_a_one_design_command_imports_only_its_numerics(command):
+    config, needed = ONE_DESIGN[command]
+    modules, run = _imported(command, config, "--json")
+    scipy_packages = _scipy_packages(needed)
+    assert run.returncode == 0, run.stderr[-2000:]
+    json.loads(run.stdout)  # it did its work
+    tops = {m.split(".")[0] for m in modules}
+    assert sorted(tops & set(NOT_FOR_ONE_DESIGN)) == []
+    assert {"numpy", "pint"} <= tops  # the units were read (pint's registry), the analysis ran
+    assert {m for m in SCIPY_PACKAGES if m in modules} == scipy_packages
+    assert {m for m in modules if m.startswith("rbh.commands.")} == {"rbh.commands.common", f"rbh.commands.{command}"}
+
+
+def test_a_plot_asked_for_imports_matplotlib(tmp_path):
+    # the check above can fail: with --plot the same command imports matplotlib (and only then)
+    modules, run = _imported("modal", "paper", "--plot", str(tmp_path / "modes.png"))
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "matplotlib" in {m.split(".")[0] for m in modules}
+    assert (tmp_path / "modes.png").stat().st_size > 0
