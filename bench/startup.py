@@ -36,10 +36,14 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 CACHE = "<cache>"
 _NO_CACHE = {"RBH_UNIT_CACHE": "off"}
 _REGISTRY = "from rbh.units import registry; registry()"
+#: pint as rbh imports it (an older tree without _import_pint: plain ``import pint``)
+_IMPORT_PINT = "import rbh.units as u; getattr(u, '_import_pint', lambda: __import__('pint'))()"
 CASES = [
     ("python -c pass", ["-c", "pass"], {}),
     ("python -c 'import numpy' (reference)", ["-c", "import numpy"], {}),
     ("python -c 'import numpy, scipy.linalg' (reference)", ["-c", "import numpy, scipy.linalg"], {}),
+    ("python -c 'import pint' (reference)", ["-c", "import pint"], {}),
+    ("rbh.units._import_pint()", ["-c", _IMPORT_PINT], {}),
     ("python -c 'import pint; pint.UnitRegistry()' (reference)", ["-c", "import pint; pint.UnitRegistry()"], {}),
     ("rbh.units.registry(), no unit cache", ["-c", _REGISTRY], _NO_CACHE),
     ("rbh.units.registry()", ["-c", _REGISTRY], {}),

@@ -21,6 +21,7 @@ import pytest
 
 import rbh
 from rbh import units
+from rbh.errors import RbhWarning
 
 SRC = str(Path(rbh.__file__).resolve().parents[1])
 
@@ -191,7 +192,7 @@ def test_a_damaged_cache_is_a_warning_and_units_still_read(tmp_path, monkeypatch
     monkeypatch.setenv(units.CACHE_ENV, str(tmp_path))
     units.registry.cache_clear()
     try:
-        with pytest.warns(RuntimeWarning, match="unit cache in .* is not usable"):
+        with pytest.warns(RbhWarning, match="unit cache in .* is not usable"):
             ureg = units.registry()
         assert _si_values(ureg) == pytest.approx(_si_values(parsed), rel=1e-14)
     finally:
@@ -204,7 +205,7 @@ def test_a_cache_directory_that_cannot_be_made_is_a_warning(tmp_path, monkeypatc
     monkeypatch.setenv(units.CACHE_ENV, str(blocker / "cache"))
     units.registry.cache_clear()
     try:
-        with pytest.warns(RuntimeWarning, match=units.CACHE_ENV):
+        with pytest.warns(RbhWarning, match=units.CACHE_ENV):
             ureg = units.registry()
         assert float(ureg.Quantity(2.0, "mm").to("m").magnitude) == pytest.approx(0.002, rel=1e-15)
     finally:
