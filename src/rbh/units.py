@@ -180,13 +180,17 @@ def _cached_registry(pint, folder: Path):
 def _import_pint():
     """``import pint``, without the dask interop pint imports whenever dask is installed.
 
-    ``pint.compat`` imports ``dask.base`` (pint < 0.24: ``dask.array``) as soon
-    as dask is installed (rbh[sweep]), which takes longer than pint itself;
-    rbh never puts a dask array into a pint Quantity.  Unless dask is already
+    ``pint.compat`` imports ``dask.base`` (pint 0.23: ``dask.array`` too) as soon
+    as dask is installed (rbh[sweep]), which costs about as much CPU as pint
+    itself (0.2-0.3 s); rbh never puts a dask array into a pint Quantity.
+    (Newer pint defers only ``dask.array``; 0.25.3, the newest release at the
+    time of writing, still imports ``dask.base`` eagerly.)  Unless dask is already
     imported, it is therefore hidden while pint is imported, by the import
     system's own marker for a missing module (``sys.modules[name] = None``:
     ``import`` raises ImportError, ``importlib.util.find_spec`` returns None),
-    and the marker is removed at once: dask imports normally afterwards.
+    and the marker is removed at once: dask imports normally afterwards (only
+    a thread importing dask during those tenths of a second would find it
+    missing; rbh reads its configuration before it starts a dask client).
     pint's dask facet (``Quantity.compute`` etc., and ``__dask_graph__``,
     which dask asks of every task argument) then gets stand-ins that import
     dask on first use, as pint's own stand-in for ``dask.array`` does, so that
