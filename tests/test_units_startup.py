@@ -12,6 +12,7 @@ import json
 import math
 import os
 import pickle
+import platform
 import subprocess
 import sys
 import warnings
@@ -159,10 +160,13 @@ def parsed():
 def test_a_registry_from_the_cache_converts_as_one_that_parsed_the_definitions(tmp_path, parsed):
     pint = units._import_pint()
     made = units._cached_registry(pint, tmp_path)  # first run: parses and fills the cache
-    slot = tmp_path / f"pint-{pint.__version__}"
+    slot = units._cache_slot(pint, tmp_path)
     assert (slot / "complete").is_file() and list(slot.glob("*.pickle"))
     assert [p.name for p in tmp_path.iterdir()] == [slot.name]  # no temporary directory left behind
-    read = units._cached_registry(pint, tmp_path)  # second run: reads it
+    files = {p.name: p.stat().st_mtime_ns for p in slot.iterdir()}
+    read = units._cached_registry(pint, tmp_path)  # second run: reads it, and never writes into it
+    assert {p.name: p.stat().st_mtime_ns for p in slot.iterdir()} == files
+    assert platform.python_version() in slot.name and pint.__version__ in slot.name
     reference = _si_values(parsed)
     for ureg in (made, read):
         for (text, _), got, want in zip(_TEXTS, _si_values(ureg), reference):
@@ -178,7 +182,7 @@ def test_the_cache_is_what_the_second_registry_reads(tmp_path):
     # damaging the cached pickles makes the next read fail: so the second registry came from them
     pint = units._import_pint()
     units._cached_registry(pint, tmp_path)
-    for p in (tmp_path / f"pint-{pint.__version__}").glob("*.pickle"):
+    for p in units._cache_slot(pint, tmp_path).glob("*.pickle"):
         p.write_bytes(b"not a pickle")
     with pytest.raises(pickle.UnpicklingError):
         units._cached_registry(pint, tmp_path)
@@ -187,7 +191,7 @@ def test_the_cache_is_what_the_second_registry_reads(tmp_path):
 def test_a_damaged_cache_is_a_warning_and_units_still_read(tmp_path, monkeypatch, parsed):
     pint = units._import_pint()
     units._cached_registry(pint, tmp_path)
-    for p in (tmp_path / f"pint-{pint.__version__}").glob("*.pickle"):
+    for p in units._cache_slot(pint, tmp_path).glob("*.pickle"):
         p.write_bytes(p.read_bytes()[:50])  # a write cut short
     monkeypatch.setenv(units.CACHE_ENV, str(tmp_path))
     units.registry.cache_clear()
@@ -216,7 +220,7 @@ def test_a_cache_directory_that_cannot_be_made_is_a_warning(tmp_path, monkeypatc
 def test_a_race_lost_to_another_process_uses_its_cache(tmp_path, monkeypatch, parsed):
     # two processes fill an empty cache at once: the second rename fails, and its registry reads the winner's
     pint = units._import_pint()
-    slot = tmp_path / f"pint-{pint.__version__}"
+    slot = units._cache_slot(pint, tmp_path)
     real_rename = Path.rename
 
     def rename_after_the_winner(self, target):

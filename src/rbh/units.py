@@ -156,7 +156,7 @@ def _cached_registry(pint, folder: Path):
     renamed into place whole, once complete; of processes racing to make it,
     the first rename wins and the others discard theirs.
     """
-    slot = folder / f"pint-{pint.__version__}"
+    slot = _cache_slot(pint, folder)
     if not (slot / _COMPLETE).is_file():
         import shutil
         import tempfile
@@ -175,6 +175,18 @@ def _cached_registry(pint, folder: Path):
             if tmp.exists():
                 shutil.rmtree(tmp)
     return _new_registry(pint, slot)
+
+
+def _cache_slot(pint, folder: Path) -> Path:
+    """The cache directory of this pint and this Python in ``folder``.
+
+    pint names its cache files by its version and Python's (implementation,
+    version, system) too: a directory per combination, so that no process ever
+    adds files to a complete one (pint would write them in place).
+    """
+    import platform
+
+    return folder / f"pint-{pint.__version__}-{platform.python_implementation()}-{platform.python_version()}"
 
 
 def _import_pint():
