@@ -1,8 +1,7 @@
 """Continuation of the harmonic-balance response in a configuration value at a fixed frequency."""
 
 import json
-import subprocess
-import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +13,7 @@ from rbh.nonlinear.model import build_model
 from rbh.nonlinear.parameter import parameter_response, parse_parameter_range
 from rbh.nonlinear.response import harmonic_balance_problem
 
-CONFIG = "examples/hbm_forced_clearance.toml"
+CONFIG = str(Path(__file__).resolve().parents[1] / "examples" / "hbm_forced_clearance.toml")  # any cwd
 
 
 @pytest.fixture(scope="module")
@@ -61,11 +60,29 @@ def test_force_amplitude_matches_frequency_continuation(machine, amplitude_branc
     assert np.all(np.diff(r.amplitude[:, 1]) > 0)
 
 
-def test_folds_in_force_amplitude(machine):
+@pytest.fixture(scope="module")
+def s_curve(machine):
+    """The force-amplitude continuation through both folds at 62 Hz, and every value at which it built equations."""
+    from rbh.nonlinear.parameter import ParameterProblem
+
+    seen = []
+    hb_at = ParameterProblem.hb_at
+
+    def spy(self, p):
+        seen.append((self, float(p)))
+        return hb_at(self, p)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(ParameterProblem, "hb_at", spy)
+        r = parameter_response(
+            machine, "forcing.0.amplitude", 2200.0, 2500.0, "N", 62.0, H=5, progress=False, shooting=False, step=0.1
+        )
+    return r, seen
+
+
+def test_folds_in_force_amplitude(machine, s_curve):
     """Inside the multivalued range (62 Hz) the amplitude-force curve has an S: two folds, unstable between."""
-    r = parameter_response(
-        machine, "forcing.0.amplitude", 2200.0, 2500.0, "N", 62.0, H=5, progress=False, shooting=False, step=0.1
-    )
+    r, _ = s_curve
     folds = [b for b in r.bifurcation_points if b["kind"] == "fold"]
     assert len(folds) == 2
     hi, lo = folds[0]["value"], folds[1]["value"]
@@ -130,15 +147,11 @@ def test_parse_range():
             parse_parameter_range(bad)
 
 
-def _cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "rbh", "hbm", CONFIG, *args], capture_output=True, text=True, timeout=600
-    )
-
-
-def test_cli_json_and_plot(tmp_path):
+def test_cli_json_and_plot(tmp_path, cli):
     plot = tmp_path / "p.png"
-    out = _cli(
+    out = cli(
+        "hbm",
+        CONFIG,
         "--parameter",
         "forcing.0.amplitude=1 kN:1.5 kN",
         "--frequency",
@@ -173,8 +186,8 @@ def test_cli_json_and_plot(tmp_path):
         ("--parameter", "load.Q=1 kN:2 kN", "--frequency", "61 Hz", "--fmin", "20"),
     ],
 )
-def test_cli_bad_input(args):
-    out = _cli(*args, "--harmonics", "3")
+def test_cli_bad_input(args, cli):
+    out = cli("hbm", CONFIG, *args, "--harmonics", "3")
     assert out.returncode == 2
     assert out.stderr.strip().count("\n") == 0 and "error" in out.stderr and "Traceback" not in out.stderr
 
@@ -195,14 +208,32 @@ def test_layer_thickness_interpolated_model_solves_direct_model(machine):
         assert np.max(np.abs(X - r.X[i])) < 1e-5 * np.max(np.abs(X))
 
 
+def test_equations_are_built_only_where_the_interpolated_model_is_the_model(machine, s_curve):
+    """Every force amplitude at which the continuation built equations gives the directly built model's force.
+
+    Regression: near the folds the corrector's line search tried -470 N and 24 kN, where the polynomial
+    interpolation of the model (nodes on 2.2-2.5 kN) gave 256 N and 2.6 kN -- or exactly 0 N, which the
+    harmonic balance refuses as "no excitation" (an InputError out of a valid run, seen under pytest-xdist).
+    """
+    r, seen = s_curve
+    probs = {id(prob): prob for prob, _ in seen}
+    assert len(probs) == 1
+    prob = next(iter(probs.values()))
+    ps = sorted(p for _, p in seen)
+    assert ps[0] > 0, ps[0]  # a force amplitude the configuration accepts at all
+    for p in (ps[0], ps[len(ps) // 2], ps[-1]):
+        direct = build_model(machine.derive({"forcing.0.amplitude": f"{p!r} N"})).forcing
+        np.testing.assert_allclose(prob.model_at(p).forcing, direct, rtol=1e-9, atol=0)
+    # and the folds are found as before (the same S as without the spy)
+    assert [b["kind"] for b in r.bifurcation_points].count("fold") == 2
+
+
 @pytest.mark.slow
-def test_fold_in_force_is_fold_in_frequency(machine):
+def test_fold_in_force_is_fold_in_frequency(machine, s_curve):
     """A fold in the force amplitude at 62 Hz, A* is a fold of the frequency response at A* at 62 Hz."""
     from rbh.nonlinear.response import frequency_response
 
-    r = parameter_response(
-        machine, "forcing.0.amplitude", 2200.0, 2500.0, "N", 62.0, H=5, progress=False, shooting=False, step=0.1
-    )
+    r, _ = s_curve
     a_star = r.bifurcation_points[0]["value"]
     model = build_model(machine.derive({"forcing.0.amplitude": f"{a_star!r} N"}))
     fr = frequency_response(model, 55.0, 66.0, 5, h_check=0, shooting=False, progress=False, step=0.02)

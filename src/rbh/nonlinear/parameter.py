@@ -125,11 +125,15 @@ class ParameterProblem:
     H, n_time : int
     nodes : int
         Chebyshev nodes of the interpolation.
+    margin : float
+        The model is evaluated on the range widened by this fraction of its
+        span on each side (room for the last step before landing on an end);
+        further out the continuation sees no solution (:attr:`domain`).
     """
 
     _FIELDS = ("M", "C", "K", "static_force", "forcing", "unbalance")
 
-    def __init__(self, models, lo, hi, omega, H, n_time=None, nodes=11):
+    def __init__(self, models, lo, hi, omega, H, n_time=None, nodes=11, margin=0.25):
         from scipy.interpolate import BarycentricInterpolator
 
         from .response import harmonic_balance_problem
@@ -138,6 +142,12 @@ class ParameterProblem:
         self.omega, self.H = float(omega), int(H)
         a, b = min(lo, hi), max(lo, hi)
         self.span = b - a
+        # The interpolating polynomial is the model only on and near its nodes: outside the range its round-off
+        # grows like |T_{nodes-1}| (x 8e3 a quarter span beyond, x 2e7 one span beyond; a force amplitude
+        # interpolated from 2.2-2.5 kN nodes comes out as 256 N at -470 N, and can come out as exactly 0 N).
+        # The corrector's line search tries points that far out (Newton steps of 20 kN near a fold), so the
+        # equations are not evaluated there at all.
+        self.domain = (a - margin * self.span, b + margin * self.span)
         k = np.arange(nodes)
         ps = 0.5 * (a + b) - 0.5 * (b - a) * np.cos(np.pi * k / (nodes - 1))
         built = [models(float(p)) for p in ps]
@@ -199,13 +209,21 @@ class ParameterProblem:
             hb = self._cache[p] = self._hbp(self.model_at(p), self.H, n_time=self.n_time)
         return hb
 
+    def inside(self, p) -> bool:
+        """Whether p is in :attr:`domain`, where the interpolated model is the model."""
+        return bool(self.domain[0] <= p <= self.domain[1])
+
     def residual(self, X, p):
+        if not self.inside(p):  # an infinite residual: the corrector's line search steps back towards the range
+            return np.full(self.m, np.inf)
         return self.hb_at(p).residual(X, self.omega)
 
     def residual_and_jacobians(self, X, p):
+        if not self.inside(p):
+            raise NewtonFailure(f"parameter value {float(p):.6g} outside the interpolated range {self.domain}")
         R, JX, _ = self.hb_at(p).residual_and_jacobians(X, self.omega)
         d = 1e-6 * self.span
-        Jp = (self.residual(X, p + d) - self.residual(X, p - d)) / (2 * d)
+        Jp = (self.hb_at(p + d).residual(X, self.omega) - self.hb_at(p - d).residual(X, self.omega)) / (2 * d)
         return R, JX, Jp
 
     def solve(self, X0, p, x_scale, f_scale, tol=1e-10, maxiter=50):
