@@ -179,6 +179,7 @@ def test_rotating_cage_balanced_rotor_equals_time_integration():
         assert abs(res.amplitude()[d] - a[model.index(d)]) / a[model.index(d)] < TOL
 
 
+@pytest.mark.slow  # a period-2T branch at H = 14 and 60 periods of time integration
 def test_period_doubled_branch_equals_time_integration():
     """Without the layer, 1 kN: the y response parametrically excites the lateral mode at half its frequency.
 

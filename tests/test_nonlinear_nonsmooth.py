@@ -183,6 +183,7 @@ def _whirl(H=5):
     return HarmonicBalance(np.eye(2), 0.02 * np.eye(2), np.eye(2), g, H, P0=np.array([0.05, 0.0])), g
 
 
+@pytest.mark.slow  # branch switching and time integration of the asymmetric orbit
 def test_symmetry_breaking_is_a_branch_point_and_its_branch_equals_time_integration():
     hb, g = _whirl()
     br = continue_branch(hb, hb.linear_guess(0.5, np.zeros(2)), 0.5, 2.0, x_ref=1.0, f_ref=0.05)
