@@ -40,10 +40,10 @@ def test_layer_law_of_the_page_is_rbh_s(law, t_mm):
     assert C[3, 3] - 4926.0 == pytest.approx(c, rel=1e-12, abs=1e-9)
 
 
-def test_refuses_what_the_page_cannot_evaluate(run_cli, tmp_path):
-    r = run_cli("explore", "bushing", "--out", "x.html")
+def test_refuses_what_the_page_cannot_evaluate(cli, tmp_path):
+    r = cli("explore", "bushing", "--out", "x.html")
     assert r.returncode == 2 and "shear-pad" in r.stderr and not (tmp_path / "x.html").exists()
-    r = run_cli("explore", "paper_extended", "--out", "x.html")
+    r = cli("explore", "paper_extended", "--out", "x.html")
     assert r.returncode == 2 and "model.dofs" in r.stderr
 
 
@@ -54,17 +54,17 @@ def _chromium() -> str:
     return path
 
 
-def _modal_cli(run_cli, *sets):
+def _modal_cli(cli, *sets):
     args = ["modal", "paper", "--json"]
     for s in sets:
         args += ["--set", s]
-    r = run_cli(*args)
+    r = cli(*args)
     assert r.returncode == 0, r.stderr
     return [m["f_n_hz"] for m in json.loads(r.stdout)["modes"]]
 
 
 @pytest.mark.parametrize("law", ["paper", "hysteretic"])
-def test_browser_thickness_slider_gives_rbh_modal(run_cli, tmp_path, law):
+def test_browser_thickness_slider_gives_rbh_modal(cli, tmp_path, law):
     """Moving the thickness slider: the displayed f_1 and mode table equal ``rbh modal`` at that thickness.
 
     Tolerance: the page prints f_n to 4 decimals (compared exactly with rbh's value rounded the same
@@ -74,7 +74,7 @@ def test_browser_thickness_slider_gives_rbh_modal(run_cli, tmp_path, law):
     sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the test extra")
     chromium = _chromium()
     page_file = tmp_path / "explore.html"
-    r = run_cli("explore", "paper", "--out", page_file, "--set", f"support.damping={law}")
+    r = cli("explore", "paper", "--out", page_file, "--set", f"support.damping={law}")
     assert r.returncode == 0, r.stderr
     with sync_api.sync_playwright() as p:
         ctx = p.chromium.launch_persistent_context(
@@ -88,7 +88,7 @@ def test_browser_thickness_slider_gives_rbh_modal(run_cli, tmp_path, law):
             page.on("request", lambda req: requests.append(req.url))
             page.goto(page_file.as_uri())
             page.wait_for_function("document.body.dataset.updates >= 1")
-            base = _modal_cli(run_cli, f"support.damping={law}")
+            base = _modal_cli(cli, f"support.damping={law}")
             assert float(page.get_attribute("#f1", "data-value")) == pytest.approx(base[0], rel=1e-7)
             # move the slider: 100 steps of 0.01 mm to the right, as a user with the keyboard
             page.focus("#thickness")
@@ -96,7 +96,7 @@ def test_browser_thickness_slider_gives_rbh_modal(run_cli, tmp_path, law):
                 page.keyboard.press("ArrowRight")
             t_mm = page.inner_text("#thickness_val")
             assert t_mm == "3.00"
-            ref = _modal_cli(run_cli, f"support.damping={law}", f'support.thickness="{t_mm} mm"')
+            ref = _modal_cli(cli, f"support.damping={law}", f'support.thickness="{t_mm} mm"')
             assert page.inner_text("#f1") == f"{ref[0]:.4f}"
             assert float(page.get_attribute("#f1", "data-value")) == pytest.approx(ref[0], rel=1e-7)
             shown = [
@@ -128,7 +128,7 @@ def test_page_embeds_its_script_and_data(tmp_path):
     assert json.dumps(data["layer"])[:20] in page
 
 
-def test_browser_coupled_bearing_modes(run_cli, tmp_path, paper_toml):
+def test_browser_coupled_bearing_modes(cli, tmp_path, paper_toml):
     """A bearing with cross stiffness couples x and y: the page solves the full 4-DOF problem."""
     sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the test extra")
     chromium = _chromium()
@@ -137,9 +137,9 @@ def test_browser_coupled_bearing_modes(run_cli, tmp_path, paper_toml):
     )
     config = tmp_path / "cross.toml"
     config.write_text(text)
-    r = run_cli("explore", config, "--out", tmp_path / "cross.html")
+    r = cli("explore", config, "--out", tmp_path / "cross.html")
     assert r.returncode == 0, r.stderr
-    r = run_cli("modal", config, "--json")
+    r = cli("modal", config, "--json")
     ref = [m["f_n_hz"] for m in json.loads(r.stdout)["modes"]]
     assert len({round(f, 3) for f in ref}) == 4  # no repeated pair: the coupling is real
     with sync_api.sync_playwright() as p:
