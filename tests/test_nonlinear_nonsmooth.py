@@ -307,20 +307,21 @@ def test_huge_harmonic_balance_is_refused_before_allocating():
     assert e.value.field == "time_samples"
 
 
-def test_cli_bounds_and_exit_status(run_cli, tmp_path):
+def test_cli_bounds_and_exit_status(cli, tmp_path):
+    # in-process: the exit status is main()'s return value, which the console script exits with
     for args, field in (
         (["--harmonics", "100000"], "--harmonics"),
         (["--h-check", "100000"], "--h-check"),
         (["--max-angle", "0"], "--max-angle"),
     ):
-        p = run_cli("hbm", FORCED, "--fmin", "55", "--fmax", "56", *args)
+        p = cli("hbm", FORCED, "--fmin", "55", "--fmax", "56", *args)
         assert p.returncode == 2 and p.stderr.count("\n") == 1 and field in p.stderr, p.stderr
     cfg = tmp_path / "big.toml"
     cfg.write_text(FORCED.read_text().replace("harmonics = 7", "harmonics = 200\ntime_samples = 65536"))
-    p = run_cli("hbm", cfg, "--fmin", "55", "--fmax", "56")
+    p = cli("hbm", cfg, "--fmin", "55", "--fmax", "56")
     assert p.returncode == 2 and "time_samples" in p.stderr and "GiB" in p.stderr
     # a curve that stops short of --fmax: exit 3 with a message, the points are still written
-    p = run_cli("hbm", FORCED, "--fmin", "55", "--fmax", "70", "--max-points", "5", "--h-check", "0", "--json")
+    p = cli("hbm", FORCED, "--fmin", "55", "--fmax", "70", "--max-points", "5", "--h-check", "0", "--json")
     assert p.returncode == 3 and "did not reach --fmax" in p.stderr
     import json
 
