@@ -96,7 +96,9 @@ def test_shooting_monodromy_matches_finite_differences_of_time_integration(unila
     i = int(np.flatnonzero(changes)[len(np.flatnonzero(changes)) // 2])
     r = shoot(hb, br.X[i], br.omega[i])
     assert r.converged and r.events >= 2  # the contact closes and opens once per period at least
-    Phi = _fd_monodromy(hb, r.y0, br.omega[i])
+    # eps = 1e-5: with 1e-6 the differences of the flows (rtol 1e-11, event location) scatter the multipliers
+    # by up to 2e-3 between neighbouring start states; 1e-5 is converged to ~5e-6
+    Phi = _fd_monodromy(hb, r.y0, br.omega[i], eps=1e-5)
     mu_fd = np.sort_complex(np.linalg.eigvals(Phi))
     assert np.max(np.abs(np.sort_complex(r.multipliers) - mu_fd)) < 1e-4
 

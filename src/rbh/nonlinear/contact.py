@@ -58,6 +58,30 @@ def _jacobi(m: int, a: float):
     return x, w
 
 
+@lru_cache(maxsize=64)
+def _averaging_nodes(m: int, n: float):
+    """Gauss-Jacobi nodes and weights of the cage average (weights (1 - x^2)^n and ^(n - 1)) with 1 / (1 - x^2)."""
+    x, w = _jacobi(m, n)
+    xk, wk = _jacobi(m, n - 1.0)
+    return x, w, 1.0 / (1.0 - x * x), xk, wk, 1.0 / (1.0 - xk * xk)
+
+
+@lru_cache(maxsize=64)
+def _stacked_nodes(m: int, n: float):
+    """The two node sets of :func:`_averaging_nodes` in one array, their 1 / (1 - x^2), and m."""
+    x, _, gx, xk, _, gk = _averaging_nodes(m, n)
+    return np.concatenate([x, xk]), np.concatenate([gx, gk]), m
+
+
+def _power_pair(g, gk, n: float):
+    """(g^n, gk^(n - 1)); square roots for balls (much cheaper than a power)."""
+    if n == 1.5:
+        return g * np.sqrt(g), np.sqrt(gk)
+    if n == 1.0:
+        return g, np.ones_like(gk)
+    return g**n, gk ** (n - 1.0)
+
+
 @dataclass(frozen=True)
 class HertzContact:
     """Z rolling elements with a Hertzian load-deflection law and radial clearance.
@@ -175,52 +199,94 @@ class HertzContact:
         in contact (preload, r <= -c_r) the integrand is smooth and periodic
         and the trapezoidal rule on the full circle is used.
         """
-        dx = np.asarray(dx, dtype=float)
-        dy = np.asarray(dy, dtype=float)
-        dx, dy = np.broadcast_arrays(dx, dy)
+        if np.ndim(dx) == 0 and np.ndim(dy) == 0:
+            # one state (integrators call this thousands of times): scalar maths, no masks
+            return self._averaged_one(float(dx), float(dy), nodes)
+        dx, dy = np.broadcast_arrays(np.asarray(dx, dtype=float), np.asarray(dy, dtype=float))
         r = np.hypot(dx, dy)
         f, k = self._radial_law(r, nodes)
-        safe = np.where(r > 0, r, 1.0)
-        ex, ey = np.where(r > 0, dx / safe, 1.0), np.where(r > 0, dy / safe, 0.0)
+        pos = r > 0
+        inv = 1.0 / np.where(pos, r, 1.0)
+        ex = np.where(pos, dx * inv, 1.0)
+        ey = dy * inv  # dy = 0 where r = 0
         # tangential stiffness f / r -> f'(0) at r = 0 (only reachable with preload)
-        kt = np.where(r > 0, f / safe, k)
-        F = np.stack([f * ex, f * ey], axis=-1)
-        kxx = kt + (k - kt) * ex * ex
-        kxy = (k - kt) * ex * ey
-        kyy = kt + (k - kt) * ey * ey
-        K = np.stack([np.stack([kxx, kxy], axis=-1), np.stack([kxy, kyy], axis=-1)], axis=-2)
+        kt = np.where(pos, f * inv, k)
+        dk = k - kt
+        F = np.empty(r.shape + (2,))
+        F[..., 0] = f * ex
+        F[..., 1] = f * ey
+        K = np.empty(r.shape + (2, 2))
+        K[..., 0, 0] = kt + dk * ex * ex
+        K[..., 0, 1] = K[..., 1, 0] = dk * ex * ey
+        K[..., 1, 1] = kt + dk * ey * ey
         return F, K
 
     def _radial_law(self, r: np.ndarray, nodes: int):
         """f(r) (N) and f'(r) (N/m) of the cage-averaged bearing."""
         n, c = self.exponent, self.radial_clearance
-        ca = math.cos(self.contact_angle)
-        A = self.Z * self.K_n * ca ** (n + 1) / (2 * np.pi)
-        f = np.zeros_like(r)
-        k = np.zeros_like(r)
-        full = r < -c  # preload: every element in contact
+        A = self._average_constant()
+        x, w, gx, xk, wk, gk_ = _averaging_nodes(nodes, n)
         # elements partly in contact: |phi| < phi_0 < pi (r = c = 0: the half circle phi_0 = pi / 2)
-        part = ~full & ((r > c) | ((r == 0) & (c == 0)))
-        if np.any(part):
-            rp = r[part][..., None]
-            ratio = np.divide(c, rp, out=np.zeros_like(rp), where=rp > 0)
-            phi0 = np.arccos(np.clip(ratio, -1.0, 1.0))
-            x, w = _jacobi(nodes, n)
-            xk, wk = _jacobi(nodes, n - 1.0)
-            phi = phi0 * x
-            # (r cos phi - c) / (1 - x^2) is analytic on [-1, 1]; its limit at the ends is r sin(phi0) phi0 / 2
-            g = (rp * np.cos(phi) - c) / (1.0 - x * x)
-            f[part] = A * np.sum(w * g**n * np.cos(phi), axis=-1) * phi0[..., 0]
-            phik = phi0 * xk
-            gk = (rp * np.cos(phik) - c) / (1.0 - xk * xk)
-            k[part] = A * n * np.sum(wk * gk ** (n - 1.0) * np.cos(phik) ** 2, axis=-1) * phi0[..., 0]
-        if np.any(full):
+        part = (r > c) | ((r == 0) & (c == 0))
+        if c < 0:
+            full = r < -c  # preload: every element in contact
+            part &= ~full
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(r > 0, c / r, 0.0)
+        phi0 = np.where(part, np.arccos(np.clip(ratio, -1.0, 1.0)), 0.0)
+        rp = r[..., None]
+        # (r cos phi - c) / (1 - x^2) is analytic on [-1, 1]; outside the load zone phi0 = 0 and the clamp keeps
+        # the (zero-weighted) power real
+        phi = phi0[..., None] * x
+        cphi = np.cos(phi)
+        g = np.maximum((rp * cphi - c) * gx, 0.0)
+        phik = phi0[..., None] * xk
+        cphik = np.cos(phik)
+        gk = np.maximum((rp * cphik - c) * gk_, 0.0)
+        gn, gk1 = _power_pair(g, gk, n)
+        f = (A * phi0) * ((gn * cphi) @ w)
+        k = (A * n * phi0) * ((gk1 * cphik * cphik) @ wk)
+        if c < 0 and np.any(full):
             rf = r[full][..., None]
             phi = 2 * np.pi * (np.arange(4 * nodes) + 0.5) / (4 * nodes)
             u = rf * np.cos(phi) - c
             f[full] = A * 2 * np.pi * np.mean(u**n * np.cos(phi), axis=-1)
             k[full] = A * 2 * np.pi * n * np.mean(u ** (n - 1.0) * np.cos(phi) ** 2, axis=-1)
         return f, k
+
+    def _average_constant(self) -> float:
+        n = self.exponent
+        return self.Z * self.K_n * math.cos(self.contact_angle) ** (n + 1) / (2 * np.pi)
+
+    def _averaged_one(self, dx: float, dy: float, nodes: int):
+        """:meth:`averaged_force_and_stiffness` of one displacement (floats in, (2,) and (2, 2) out)."""
+        n, c = self.exponent, self.radial_clearance
+        r = math.hypot(dx, dy)
+        if c < 0 and r < -c:
+            f, k = self._radial_law(np.array([r]), nodes)
+            f, k = float(f[0]), float(k[0])
+        elif r > c or (r == 0 and c == 0):
+            A = self._average_constant()
+            xx, gxx, m = _stacked_nodes(nodes, n)
+            phi0 = math.acos(max(-1.0, min(1.0, c / r))) if r > 0 else 0.5 * math.pi
+            # both node sets in one array: half the (per-call dominated) numpy operations
+            cphi = np.cos(phi0 * xx)
+            g = np.maximum((r * cphi - c) * gxx, 0.0)
+            gn, gk1 = _power_pair(g[:m], g[m:], n)
+            cs = cphi[m:]
+            w, wk = _averaging_nodes(nodes, n)[1], _averaging_nodes(nodes, n)[4]
+            f = A * phi0 * float((gn * cphi[:m]) @ w)
+            k = A * n * phi0 * float((gk1 * cs * cs) @ wk)
+        else:
+            f = k = 0.0
+        if r > 0:
+            ex, ey = dx / r, dy / r
+            kt = f / r
+        else:
+            ex, ey, kt = 1.0, 0.0, k
+        dk = k - kt
+        kxy = dk * ex * ey
+        return np.array([f * ex, f * ey]), np.array([[kt + dk * ex * ex, kxy], [kxy, kt + dk * ey * ey]])
 
     def averaged_force_sampled(self, dx, dy, samples: int, phase: float = 0.0):
         """The cage average by brute force: ``samples`` cage positions per ball pass (for checks)."""

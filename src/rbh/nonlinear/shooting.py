@@ -12,12 +12,24 @@ circle.  Here the *true* periodic orbit of
     e^{i \\omega t}\\big], \\qquad \\tau = \\omega_0 t,
 
 is found by shooting from the state of the HBM orbit at t = 0 (Newton on
-``y(T; y_0) - y_0 = 0`` with the monodromy as its Jacobian), and the
-variational equations ``Phi' = A(t) Phi`` are integrated along it together
-with the state (DOP853).  The integration is stopped and restarted at every
-contact change (a sign change of one of the gaps the model declares,
-located by scipy's event root finding), so that no step straddles the kink
-of the contact law and the error control stays in charge.
+``y(T; y_0) - y_0 = 0`` with the monodromy as its Jacobian).  The state is
+integrated with DOP853, stopped and restarted at every contact change (a
+sign change of one of the gaps the model declares, located by scipy's event
+root finding), so that no step straddles the kink of the contact law and the
+error control stays in charge.  The monodromy ``Phi(T)`` of ``Phi' = A(t)
+Phi`` along that orbit is then obtained in one of two ways:
+
+``"magnus"`` (default)
+    the fourth-order Magnus product of :mod:`rbh.nonlinear.stability` on the
+    *integrated* orbit (its dense output at the Gauss points), with the
+    sub-intervals aligned to the contact changes: between them the tangent
+    stiffness is smooth, so no exponential straddles a kink.  The
+    variational equations are linear; integrating them with the state (the
+    second method) makes every step 9 times larger for the 4-DOF model and
+    costs about four times as much.
+``"variational"``
+    the 4 n^2 variational equations integrated with the state (DOP853, the
+    same events): the reference the tests compare the first with.
 
 References: R. Seydel, *Practical Bifurcation and Stability Analysis*, 3rd
 ed., Springer 2010, ch. 7 (shooting, monodromy); A. Nayfeh, B. Balachandran,
@@ -32,12 +44,19 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ..errors import InputError
 from .hbm import HarmonicBalance
 
-__all__ = ["ShootingResult", "shoot"]
+__all__ = ["METHODS", "ShootingResult", "shoot"]
 
 #: largest number of contact events handled in one period before the rest is integrated without events
 MAX_EVENTS = 400
+
+#: how the monodromy along the shot orbit is computed (see the module docstring)
+METHODS = ("magnus", "variational")
+
+#: Magnus sub-intervals per period of the "magnus" method (spread over the segments between contact changes)
+MAGNUS_STEPS = 256
 
 
 @dataclass(frozen=True)
@@ -88,7 +107,15 @@ def _period(hb: HarmonicBalance, omega: float) -> float:
 
 
 def shoot(
-    hb: HarmonicBalance, X: np.ndarray, omega: float, *, rtol: float = 1e-8, tol: float = 1e-6, max_newton: int = 4
+    hb: HarmonicBalance,
+    X: np.ndarray,
+    omega: float,
+    *,
+    rtol: float = 1e-8,
+    tol: float = 1e-6,
+    max_newton: int = 4,
+    method: str = "magnus",
+    steps: int = MAGNUS_STEPS,
 ) -> ShootingResult:
     """Shooting from the HBM solution ``X`` at ``omega`` (rad/s); the monodromy on the orbit found.
 
@@ -106,7 +133,13 @@ def shoot(
         size (displacement and velocity scaled separately).
     max_newton : int
         Largest number of shooting (Newton) corrections.
+    method : {"magnus", "variational"}
+        How the monodromy along the orbit is obtained (module docstring).
+    steps : int
+        Magnus sub-intervals per period (``method="magnus"``).
     """
+    if method not in METHODS:
+        raise InputError("method", method, "one of " + ", ".join(METHODS))
     n = hb.n
     T = _period(hb, omega)
     w0 = omega / hb.nu
@@ -151,6 +184,15 @@ def shoot(
         dPhi[n:] = -(MK + Minv @ Kt) @ Phi[:n] - MC @ Phi[n:]
         return np.concatenate([v, a, dPhi.reshape(-1)])
 
+    Pr, Pi = P.real.copy(), P.imag.copy()
+
+    def rhs_state(t, z):
+        q, v = z[:n], z[n:]
+        f, _ = forces(t, q)
+        wt = omega * t
+        a = Minv @ (fs + Pr * math.cos(wt) - Pi * math.sin(wt) - f) - MC @ v - MK @ q
+        return np.concatenate((v, a))
+
     k = 0
     if gaps is not None:
         k = int(np.asarray(gaps(q_orbit[:1], hb.tau[:1])).shape[-1])
@@ -164,6 +206,8 @@ def shoot(
             return cache[key]
 
     def one_period(y0):
+        if method == "magnus":
+            return one_period_magnus(y0)
         z = np.concatenate([y0, np.eye(2 * n).reshape(-1)])
         t, count = 0.0, 0
         # the side of each gap; the next change of gap j can only be away from it (event direction), so a
@@ -193,6 +237,48 @@ def shoot(
             break
         return z[: 2 * n], z[2 * n :].reshape(2 * n, 2 * n), count
 
+    atol_state = atol[: 2 * n]
+
+    def one_period_magnus(y0):
+        """The state after one period, the monodromy by Magnus steps on the integrated orbit, the events."""
+        t, z, count = 0.0, np.array(y0, dtype=float), 0
+        side = np.where(gap_values(0.0, z) >= 0, 1.0, -1.0) if k else np.zeros(0)
+        segments = []
+        while True:
+            events = [_Event(gap_values, j, -side[j]) for j in range(k)] if count < MAX_EVENTS else []
+            sol = solve_ivp(
+                rhs_state,
+                (t, T),
+                z,
+                method="DOP853",
+                rtol=rtol,
+                atol=atol_state,
+                events=events or None,
+                dense_output=True,
+            )
+            if not sol.success and sol.status != 1:
+                raise RuntimeError(f"shooting: the integration failed ({sol.message})")
+            if sol.status == 1:
+                hit = [(te[0], j, ye[0]) for j, (te, ye) in enumerate(zip(sol.t_events, sol.y_events)) if len(te)]
+                te, j, z = min(hit, key=lambda h: h[0])
+                gz = gap_values(te, z)
+                together = np.flatnonzero(np.abs(gz) <= 1e-9 * x_s)
+                side[j] = -side[j]
+                for jj in together:
+                    if jj != j:
+                        side[jj] = -side[jj]
+                count += 1
+                if te > t:
+                    segments.append((t, te, sol.sol))
+                if T - te <= 1e-14 * T:
+                    break
+                t = te
+                continue
+            segments.append((t, T, sol.sol))
+            z = sol.y[:, -1]
+            break
+        return z, _magnus_on_orbit(hb, segments, T, w0, steps, Minv), count
+
     q0, v0 = hb.state_at(X, omega, 0.0)
     y0 = np.concatenate([q0, v0])
     it, converged = 0, False
@@ -216,3 +302,52 @@ def shoot(
     mu = np.linalg.eigvals(Phi)
     mu = mu[np.argsort(-np.abs(mu))]
     return ShootingResult(y0, Phi, mu, it, res, converged, count)
+
+
+def _magnus_on_orbit(hb: HarmonicBalance, segments, T: float, w0: float, steps: int, Minv: np.ndarray) -> np.ndarray:
+    """Phi(T) (2n, 2n) of the variational equations along an integrated orbit: Magnus-4 on each smooth segment.
+
+    ``segments``: (t_a, t_b, dense output) between contact changes, in time
+    order.  Each gets sub-intervals in proportion to its length (at least
+    one); q(t) at the two Gauss points of each comes from the integrator's
+    dense output, the tangent stiffness from the batched law.
+    """
+    from .stability import _G1, _G2, _tree_product, expm_batched
+
+    n = hb.n
+    h_all, t1_all, t2_all = [], [], []
+    q1_all, q2_all = [], []
+    for a, b, sol in segments:
+        k = max(1, int(round(steps * (b - a) / T)))
+        edges = np.linspace(a, b, k + 1)
+        h = np.diff(edges)
+        t1, t2 = edges[:-1] + _G1 * h, edges[:-1] + _G2 * h
+        y = sol(np.concatenate([t1, t2]))
+        h_all.append(h)
+        t1_all.append(t1)
+        t2_all.append(t2)
+        q1_all.append(y[:n, :k].T)
+        q2_all.append(y[:n, k:].T)
+    h = np.concatenate(h_all)
+    t12 = np.concatenate([np.concatenate(t1_all), np.concatenate(t2_all)])
+    q12 = np.concatenate([np.concatenate(q1_all), np.concatenate(q2_all)])
+    S = h.size
+    if hb.nonlinearity is None:
+        Kt = np.zeros((2 * S, n, n))
+    else:
+        _, Kt = hb.nonlinearity(q12, w0 * t12)
+        Kt = np.broadcast_to(Kt, (2 * S, n, n))
+    # balanced state [q, v / w_s] as in :func:`rbh.nonlinear.stability.monodromy`
+    MK = -Minv @ (hb.K + Kt)
+    w_s = math.sqrt(max(float(np.max(np.abs(MK))), 1e-300))
+    A = np.zeros((2 * S, 2 * n, 2 * n))
+    A[:, :n, n:] = w_s * np.eye(n)
+    A[:, n:, :n] = MK / w_s
+    A[:, n:, n:] = -Minv @ hb.C
+    A1, A2 = A[:S], A[S:]
+    hh = h[:, None, None]
+    Om = 0.5 * hh * (A1 + A2) + (math.sqrt(3) / 12) * hh * hh * (A2 @ A1 - A1 @ A2)
+    Phi = _tree_product(expm_batched(Om))
+    Phi[:, n:] /= w_s  # back to [q, v] (see stability._monodromy)
+    Phi[n:, :] *= w_s
+    return Phi

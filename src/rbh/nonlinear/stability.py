@@ -202,8 +202,9 @@ def _monodromy(hb: HarmonicBalance, X: np.ndarray, omega: np.ndarray, S: int) ->
     Om = 0.5 * h * (A1 + A2) + (np.sqrt(3) / 12) * h * h * (A2 @ A1 - A1 @ A2)
     E = expm_batched(Om)
     Phi = _tree_product(E)
-    Phi[..., :, n:] *= w_s  # back to [q, v]: Phi = D^-1 Phi' D with D = diag(1, 1/w_s)
-    Phi[..., n:, :] /= w_s
+    # back to [q, v]: Phi = D^-1 Phi' D with D = diag(1, 1/w_s), i.e. the v columns / w_s and the v rows * w_s
+    Phi[..., :, n:] /= w_s
+    Phi[..., n:, :] *= w_s
     return Phi
 
 
