@@ -22,6 +22,13 @@ residual); stability is the Floquet analysis of
 :func:`rbh.nonlinear.stability.stability` on the problem at each point's p,
 and turning points in p are flagged ``fold`` and refined
 (:func:`rbh.nonlinear.continuation.refine_fold`).
+
+The frequency mode's checks apply: the AFT sample count starts from the
+contact exponent's default and is doubled until the nonlinear force's
+retained harmonics change by less than 1e-3 from N to 2N samples
+(``continuation.aliasing``), and the convergence check in H compares the
+largest |Floquet multiplier| and the stability labels of the re-solved
+points as well as their amplitudes (``continuation.h_convergence``).
 """
 
 from __future__ import annotations
@@ -166,6 +173,12 @@ class ParameterProblem:
         self.m = self.hb0.m
         self._cache: dict[float, HarmonicBalance] = {}
 
+    def with_time_samples(self, n_time: int) -> None:
+        """Use ``n_time`` AFT samples from now on (the problems built at earlier values are dropped)."""
+        self.hb0 = self._hbp(self.base, self.H, n_time=int(n_time))
+        self.n_time = self.hb0.n_time
+        self._cache.clear()
+
     @staticmethod
     def _value(model, f):
         if f == "clearance":
@@ -299,9 +312,25 @@ class ParameterResult(Result):
                 }
                 for b in self.bifurcation_points
             ],
-            "continuation": self.continuation,
+            "continuation": self._continuation_report(),
             "model": self.info,
         }
+
+    def _continuation_report(self) -> dict:
+        """:attr:`continuation` with the parameter values of the H-check named by their unit."""
+        cont = dict(self.continuation)
+        hc = cont.get("h_convergence")
+        if hc:
+            u = _suffix(self.unit)
+
+            def named(d):
+                return {(k + u if k in ("value", "at_value", "label_differences_at_value") else k): v for k, v in d.items()}
+
+            hc = named(hc)
+            if "per_point" in hc:
+                hc["per_point"] = [named(r) for r in hc["per_point"]]
+            cont["h_convergence"] = hc
+        return cont
 
     def csv_rows(self):
         header = [f"{self.parameter} [{self.unit}]", "stable", "max_multiplier", "bifurcation"]
@@ -339,6 +368,15 @@ class ParameterResult(Result):
                 f"amplitudes {hc['max_relative_change']:.3g} at {hc['at_value']:.6g} {u} "
                 f"({hc['points_checked']} points)"
             )
+            if "max_multiplier_change" in hc:
+                lines.append(
+                    f"  largest |multiplier| changes by {hc['max_multiplier_change']:.3g}; labels "
+                    + (
+                        "agree"
+                        if hc["labels_agree"]
+                        else "DIFFER at " + ", ".join(f"{v:.6g}" for v in hc["label_differences_at_value"]) + f" {u}"
+                    )
+                )
         lines.append(f"continuation: {self.continuation.get('stopped', '')}")
         return "\n".join(lines)
 
@@ -454,7 +492,9 @@ def parameter_response(
     fixed = {}
     settings = machine.extras.get("nonlinear")
     if settings is not None and settings.K_n == "from-k_b":
-        fixed["nonlinear.K_n"] = f"{base.contact.K_n!r} N/m^{base.contact.exponent!r}"
+        # the exponent as settings.parse_contact_constant writes the unit (12 digits): with all 17 of 10/9 the
+        # unit would be a different power of m and the value refused
+        fixed["nonlinear.K_n"] = f"{base.contact.K_n!r} N/m^{base.contact.exponent:.12g}"
 
     def models(p):
         try:
@@ -497,7 +537,7 @@ def parameter_response(
                 progress=_Points(bar, key),
             )
 
-    branch = run()
+    branch, alias_checks = _aliasing_adapted(prob, run, n_time)
     t_cont = time.perf_counter() - t0
     P = len(branch.omega)
     mus, methods = [], []
@@ -545,12 +585,20 @@ def parameter_response(
         "model_arrays_depending_on_parameter": list(prob.varying),
         "seconds": {"continuation": t_cont, "total": time.perf_counter() - t0},
     }
-    cont["h_convergence"] = _h_check(prob, branch, A, flags, h_check, x_ref, f_ref)
+    cont["aliasing"] = alias_checks
+    cont["h_convergence"] = _h_check(prob, branch, A, flags, h_check, x_ref, f_ref, mu=mu, shooting=shooting)
     hc = cont["h_convergence"]
-    if hc and hc["max_relative_change"] > H_TOLERANCE:
+    if hc.get("points_checked") and hc["max_relative_change"] > H_TOLERANCE:
         warnings.warn(
             f"harmonic balance not converged in H: the peak amplitudes change by "
             f"{100 * hc['max_relative_change']:.2g} % from H = {H} to {hc['H_check']}; raise --harmonics",
+            RbhWarning,
+        )
+    if not hc.get("labels_agree", True):
+        warnings.warn(
+            f"harmonic balance not converged in H: stability labels differ from H = {H} to {hc['H_check']} at "
+            f"{key} = " + ", ".join(f"{v:.6g}" for v in hc["label_differences_at_value"]) + f" {unit}; "
+            "raise --harmonics",
             RbhWarning,
         )
     if not reached:
@@ -581,14 +629,22 @@ def parameter_response(
     )
 
 
-def _h_check(prob, branch, A, flags, H2, x_ref, f_ref, n_checks=6) -> dict:
-    """Re-solve a few points (away from bifurcations, at their p) with ``H2`` harmonics; the change of peaks."""
+def _h_check(prob, branch, A, flags, H2, x_ref, f_ref, n_checks=6, mu=None, shooting=True) -> dict:
+    """Re-solve a few points (away from bifurcations, at their p) with ``H2`` harmonics: the change of the peaks,
+    and with ``mu (P, 2n)`` (the branch's multipliers) of the largest |multiplier| and of the stability labels.
+
+    The re-solved points get the same stability analysis as the branch
+    (:func:`rbh.nonlinear.stability.stability`: HBM monodromy, Hill's check,
+    shooting where contacts change and the label is not clear-cut)."""
+    from .response import MAX_STABILITY_STEPS
+    from .stability import STABILITY_TOL
+
     if not H2:
         return {}
     P = len(branch.omega)
     near = {j for i, k in enumerate(flags) if k for j in range(i - 2, i + 3)}
     idx = [i for i in sorted(set(np.linspace(0, P - 1, min(n_checks, P)).astype(int).tolist())) if i not in near]
-    changes, at = [], []
+    changes, at, per_point = [], [], []
     for i in idx:
         hb = prob.hb_at(branch.omega[i])
         hb2 = hb.with_harmonics(H2, n_time=max(hb.n_time, default_time_samples(H2, prob.base.contact.exponent)))
@@ -599,16 +655,67 @@ def _h_check(prob, branch, A, flags, H2, x_ref, f_ref, n_checks=6) -> dict:
         A2 = hb2.peak_amplitudes(X2)
         changes.append(float(np.max(np.abs(A2 - A[i])) / max(float(np.max(A[i])), 1e-300)))
         at.append(float(branch.omega[i]))
+        rec = {"value": float(branch.omega[i]), "relative_change": changes[-1]}
+        if mu is not None:
+            st2 = stability(
+                hb2, X2[None], np.array([prob.omega]), steps=min(2 * hb2.n_time, MAX_STABILITY_STEPS), shooting=shooting
+            )
+            m1, m2 = float(np.abs(mu[i, 0])), float(np.abs(st2.multipliers[0, 0]))
+            rec.update(
+                {
+                    "max_multiplier": m1,
+                    "max_multiplier_check": m2,
+                    "stable": bool(m1 <= 1 + STABILITY_TOL),
+                    "stable_check": bool(m2 <= 1 + STABILITY_TOL),
+                    "stability_method_check": st2.method[0],
+                }
+            )
+        per_point.append(rec)
     if not changes:
         return {"H_check": H2, "points_checked": 0}
     j = int(np.argmax(changes))
-    return {
+    out = {
         "H": prob.H,
         "H_check": H2,
         "points_checked": len(changes),
         "max_relative_change": changes[j],
         "at_value": at[j],
+        "per_point": per_point,
     }
+    if mu is not None:
+        out.update(
+            {
+                "max_multiplier_change": max(abs(r["max_multiplier_check"] - r["max_multiplier"]) for r in per_point),
+                "labels_agree": all(r["stable"] == r["stable_check"] for r in per_point),
+                "label_differences_at_value": [r["value"] for r in per_point if r["stable"] != r["stable_check"]],
+            }
+        )
+    return out
+
+
+def _aliasing_adapted(prob, run, n_time):
+    """Run the continuation, doubling the AFT samples (up to the frequency mode's bound) until the retained
+    harmonics of the nonlinear force change by at most the frequency mode's tolerance from N to 2N samples on a few
+    points of the branch; ``n_time`` given: no adaptation.  Returns (branch, the checks made)."""
+    from .response import ALIASING_TOLERANCE, MAX_TIME_SAMPLES, aliasing
+
+    checks = []
+    while True:
+        branch = run()
+        P = len(branch.omega)
+        idx = sorted(set(np.linspace(0, P - 1, min(8, P)).astype(int).tolist()))
+        a = max(aliasing(prob.hb_at(branch.omega[i]), branch.X[i : i + 1]) for i in idx)
+        checks.append({"time_samples": prob.n_time, "relative_change": a})
+        if n_time is not None or a <= ALIASING_TOLERANCE or 2 * prob.n_time > MAX_TIME_SAMPLES:
+            break
+        prob.with_time_samples(2 * prob.n_time)
+    if checks[-1]["relative_change"] > ALIASING_TOLERANCE:
+        warnings.warn(
+            f"AFT aliasing: the nonlinear force's harmonics change by {checks[-1]['relative_change']:.2g} "
+            f"(relative) from {prob.n_time} to {2 * prob.n_time} time samples; raise [nonlinear] time_samples",
+            RbhWarning,
+        )
+    return branch, checks
 
 
 class _Points:
