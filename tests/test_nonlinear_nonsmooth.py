@@ -340,3 +340,41 @@ def test_pointwise_law_equals_the_batched_law():
             f, K = g(q[None], np.zeros(1))
             f1, K1 = g1(q, 0.0)
             assert np.allclose(f1, f[0], rtol=1e-12, atol=1e-9) and np.allclose(K1, K[0], rtol=1e-12, atol=1e-3)
+
+
+@pytest.mark.slow
+def test_rigid_support_20kn_asymmetric_branch_equals_time_integration(rigid_20kn):
+    """Issue 14 on the bearing model itself: past the branch point the symmetric (vertical) solution is unstable
+    and a lateral nudge of 10 nm grows; the asymmetric solution of the switched branch is the steady state time
+    integration keeps (x_i and y_i within 1 %)."""
+    from rbh.nonlinear.response import branch_point_branch
+    from rbh.nonlinear.stability import floquet_multipliers
+    from rbh.nonlinear.transient import simulate
+
+    model, r = rigid_20kn
+    bps = [b["index"] for b in r.bifurcation_points if b["kind"] == "branch-point"]
+    b2 = branch_point_branch(model, r, bps[0], 60, 200, max_points=40, shooting=False)
+    hb = harmonic_balance_problem(model, 7)
+    x_ref, f_ref = r.continuation["x_ref_m"], r.continuation["f_ref_n"]
+    ix, iy = model.index("x_i"), model.index("y_i")
+    # a stable asymmetric point with lateral motion well above round-off, away from the branch's ends
+    p = max(range(len(b2)), key=lambda j: b2.amplitude[j, ix] if b2.stable[j] else 0.0)
+    f = float(b2.f_hz[p])
+    w = 2 * np.pi * f
+    Xa, _ = hb.solve(b2.X[p], w, x_ref, f_ref)
+    a_hbm = hb.peak_amplitudes(Xa)
+    assert a_hbm[ix] > 1e-5 and np.abs(floquet_multipliers(hb, Xa, w)[0, 0]) < 0.9
+    q0, v0 = hb.state_at(Xa, w)
+    res = simulate(model, 40 / f, 0.0, forcing_frequency_hz=f, initial=(q0 + 0.01 * (q0 - Xa[: hb.n]), 1.01 * v0))
+    a_ti = res.amplitude()
+    for d, j in (("x_i", ix), ("y_i", iy)):
+        assert abs(a_ti[d] - a_hbm[j]) / a_hbm[j] < 0.01, (d, a_ti[d], a_hbm[j])
+    # the symmetric solution at the same frequency (between the first two branch points): a lateral nudge grows
+    i = [i for i in range(bps[0], bps[1]) if (r.f_hz[i] - f) * (r.f_hz[i + 1] - f) <= 0][0]
+    Xs, _ = hb.solve(r.X[i], w, x_ref, f_ref)
+    assert hb.peak_amplitudes(Xs)[ix] < 1e-12 and np.abs(floquet_multipliers(hb, Xs, w)[0, 0]) > 1.1
+    q0, v0 = hb.state_at(Xs, w)
+    nudge = np.zeros(hb.n)
+    nudge[ix] = 1e-8
+    grown = simulate(model, 30 / f, 0.0, forcing_frequency_hz=f, initial=(q0 + nudge, v0)).amplitude()["x_i"]
+    assert grown > 100 * 1e-8
