@@ -15,6 +15,16 @@
    steady state, and the error of each against a reference (H = 14).
    Target ratio >= 50.
 
+"Equal accuracy": both are scored against the harmonic balance with H = 14
+(peak of y_i at 8 frequencies, one of them on a branch of the multivalued
+range); the time integration's tolerance on the transient, eps, is lowered
+(1e-3, 3e-4, 1e-4 ...) until its largest error is no larger than the
+harmonic balance's (H = 7), and the cost of that run is the one compared.
+
+Times are CPU seconds of this process (``time.process_time``) next to wall
+seconds: on a shared, loaded machine the wall time of the same run varies
+several-fold with the load; the CPU time much less.
+
 BLAS threads are pinned to one (the matrices are small; threads only add
 overhead and noise), through the environment, before numpy is imported.
 """
@@ -42,103 +52,124 @@ from rbh.analysis.modal import modal  # noqa: E402
 from rbh.nonlinear.model import build_model  # noqa: E402
 from rbh.nonlinear.response import frequency_response, harmonic_balance_problem  # noqa: E402
 from rbh.nonlinear.transient import simulate  # noqa: E402
-from timing import best_of  # noqa: E402
 
 CONFIG = ROOT / "examples" / "hbm_forced_clearance.toml"
 
 
 def continuation_timing(mode: str, repeat: int, shooting: bool = True):
+    """Best of ``repeat`` runs: (model, result, wall s, CPU s, CPU s per part)."""
     import warnings
 
     model = build_model(rbh.load_machine(CONFIG), mode=mode)
     # 20-300 Hz with a step that takes about 200 points to 200 Hz; stop at exactly 200 points (the warning that
     # the curve stops short of 300 Hz is expected)
+    best = None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        t, _, r = best_of(
-            lambda: frequency_response(
+        for _ in range(max(1, repeat)):
+            c0, w0 = time.process_time(), time.perf_counter()
+            r = frequency_response(
                 model, 20, 300, 7, max_points=200, step=0.025, progress=False, shooting=shooting, refine=shooting
-            ),
-            repeat,
-        )
-    return model, r, t
+            )
+            cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+            if best is None or cpu < best[1]:
+                best = (wall, cpu, r)
+    wall, cpu, r = best
+    return model, r, wall, cpu
 
 
-def ratio(model, r, t_curve, frequencies, eps_target):
-    """Cost per steady state of HBM (on the curve) and of time integration, and their errors vs H = 14."""
-    hb = harmonic_balance_problem(model, 7)
-    hb14 = harmonic_balance_problem(model, 14)
-    x_ref, f_ref = r.continuation["x_ref_m"], r.continuation["f_ref_n"]
-    # the slowest decay rate of the linearised system sets how long a transient lasts
+def time_integration(model, r, frequencies, eps_target, x14):
+    """CPU s per steady state and the errors vs H = 14 of integrations from the static state (transient to eps)."""
     modes = modal(model.linearized_system())
     sigma = min(m.zeta * 2 * math.pi * m.f_n_hz for m in modes.modes)
     t_decay = math.log(1.0 / eps_target) / sigma
-    rows = []
-    t_ti = 0.0
+    errs, cpu = [], 0.0
+    for f, a14 in zip(frequencies, x14):
+        c0 = time.process_time()
+        res = simulate(model, max(t_decay, 10 / f), 0.0, forcing_frequency_hz=f, rtol=1e-8)
+        cpu += time.process_time() - c0
+        errs.append(abs(res.amplitude()["y_i"] - a14) / a14)
+    return cpu / len(frequencies), errs, t_decay, sigma
+
+
+def reference(model, r, frequencies):
+    """Peak y_i of H = 7 and H = 14 at ``frequencies`` (from the nearest point of the curve)."""
+    hb = harmonic_balance_problem(model, 7)
+    hb14 = harmonic_balance_problem(model, 14)
+    x_ref, f_ref = r.continuation["x_ref_m"], r.continuation["f_ref_n"]
+    a7s, a14s = [], []
     for f in frequencies:
         w = 2 * math.pi * f
         i = int(np.argmin(np.abs(r.f_hz - f)))
         X7, _ = hb.solve(r.X[i], w, x_ref, f_ref)
         X14, _ = hb14.solve(hb.padded(X7, 14), w, x_ref, f_ref)
-        a7 = hb.peak_amplitudes(X7)[model.index("y_i")]
-        a14 = hb14.peak_amplitudes(X14)[model.index("y_i")]
-        t0 = time.perf_counter()
-        res = simulate(model, max(t_decay, 10 / f), 0.0, forcing_frequency_hz=f, rtol=1e-8)
-        t_ti += time.perf_counter() - t0
-        a_ti = res.amplitude()["y_i"]
-        rows.append((f, a14, abs(a7 - a14) / a14, abs(a_ti - a14) / a14, res.t[-1]))
-    t_hbm_per_point = t_curve / len(r)
-    return rows, t_ti / len(frequencies), t_hbm_per_point, t_decay, sigma
+        a7s.append(hb.peak_amplitudes(X7)[model.index("y_i")])
+        a14s.append(hb14.peak_amplitudes(X14)[model.index("y_i")])
+    return a7s, a14s
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--repeat", type=int, default=3, help="best of this many continuations")
-    p.add_argument("--eps", type=float, default=1e-3, help="accuracy of the time integration (transient decay)")
+    p.add_argument("--repeat", type=int, default=3, help="best of this many continuations (by CPU time)")
     args = p.parse_args(argv)
 
     print(f"rbh {rbh.__version__}, numpy {np.__version__}, BLAS threads pinned to 1")
-    print(f"config: {CONFIG.relative_to(ROOT)}")
+    print(f"config: {CONFIG.relative_to(ROOT)}; load average at start {os.getloadavg()[0]:.1f} (2 cores)")
     print("\n[200-point continuation, H = 7 (4 DOF, 64 AFT samples, stability + H-check on every run)]")
     print(
-        f"{'mode':<14} {'stability':<10} {'points':>6} {'f range [Hz]':>16} {'total [s]':>10} {'contin.':>8} "
-        f"{'stability':>9} {'H-check':>8} {'ms/point':>9} {'shot':>5}"
+        f"{'mode':<14} {'stability':<10} {'points':>6} {'f range [Hz]':>16} {'wall [s]':>9} {'CPU [s]':>8} "
+        f"{'contin.':>8} {'stab.':>7} {'H-check':>8} {'shot':>5}  (parts: wall s)"
     )
     results = {}
     for mode in ("frozen", "cage-averaged"):
+        base = None
         for shooting in (False, True):
-            model, r, t = continuation_timing(mode, args.repeat, shooting)
+            model, r, wall, cpu = continuation_timing(mode, args.repeat, shooting)
             s = r.continuation["seconds"]
             hc = s["total"] - s["continuation"] - s["stability"]
             shot = sum(m == "shooting" for m in r.stability_method)
             print(
                 f"{mode:<14} {'new' if shooting else 'HBM only':<10} {len(r):>6} "
-                f"{r.f_hz.min():>7.1f}-{r.f_hz.max():<8.1f} {t:>10.3f} "
-                f"{s['continuation']:>8.3f} {s['stability']:>9.3f} {hc:>8.3f} {1e3 * t / len(r):>9.2f} {shot:>5}"
+                f"{r.f_hz.min():>7.1f}-{r.f_hz.max():<8.1f} {wall:>9.3f} {cpu:>8.3f} "
+                f"{s['continuation']:>8.3f} {s['stability']:>7.3f} {hc:>8.3f} {shot:>5}"
             )
             if shooting:
-                results[mode] = (model, r, t)
+                results[mode] = (model, r, cpu)
+                print(f"{'':<14} CPU ratio new / HBM only: {cpu / base:.2f}")
+            else:
+                base = cpu
             assert len(r) == 200
 
-    print("\n[HBM vs time integration, the same steady states (frozen mode, y_i)]")
-    model, r, t_curve = results["frozen"]
+    print("\n[HBM vs time integration at equal accuracy, the same steady states (frozen mode, y_i)]")
+    model, r, cpu_curve = results["frozen"]
     freqs = [25.0, 40.0, 55.0, 61.4, 75.0, 100.0, 140.0, 180.0]
     freqs = [f for f in freqs if r.f_hz.min() <= f <= r.f_hz.max()]
-    rows, t_ti, t_hbm, t_decay, sigma = ratio(model, r, t_curve, freqs, args.eps)
-    print(
-        f"time integration: DOP853 rtol 1e-8 from the static state for ln(1/{args.eps:g}) / sigma_min = "
-        f"{t_decay:.3f} s (sigma_min = {sigma:.2f} 1/s, slowest linearised mode)"
-    )
+    a7, a14 = reference(model, r, freqs)
+    e7 = [abs(a - b) / b for a, b in zip(a7, a14)]
+    target = max(e7)
+    for eps in (1e-3, 3e-4, 1e-4, 3e-5, 1e-5):
+        t_ti, eti, t_decay, sigma = time_integration(model, r, freqs, eps, a14)
+        print(
+            f"time integration: DOP853 rtol 1e-8 from the static state for ln(1/{eps:g}) / sigma_min = "
+            f"{t_decay:.3f} s: max error {max(eti):.2e} (HBM H=7: {target:.2e}), {1e3 * t_ti:.0f} ms CPU per steady state"
+        )
+        if max(eti) <= target:
+            break
     print(f"{'f [Hz]':>7} {'peak y_i (H=14) [m]':>20} {'err HBM H=7':>12} {'err time int.':>14}")
-    for f, a, e7, eti, tend in rows:
-        print(f"{f:>7.1f} {a:>20.6e} {e7:>12.2e} {eti:>14.2e}")
+    for f, a, x, y in zip(freqs, a14, e7, eti):
+        print(f"{f:>7.1f} {a:>20.6e} {x:>12.2e} {y:>14.2e}")
+    t_hbm = cpu_curve / len(r)
     print(
-        f"HBM: {1e3 * t_hbm:.2f} ms per steady state (whole 200-point run / 200: continuation, stability, "
-        f"H-check), "
-        f"max error {max(row[2] for row in rows):.1e}"
+        f"HBM: {1e3 * t_hbm:.2f} ms CPU per steady state (whole 200-point run / 200: continuation, stability, "
+        f"H-check), max error {target:.1e}"
     )
-    print(f"time integration: {1e3 * t_ti:.0f} ms per steady state, max error {max(row[3] for row in rows):.1e}")
-    print(f"ratio time integration / HBM: {t_ti / t_hbm:.0f}x")
+    print(
+        f"time integration: {1e3 * t_ti:.0f} ms CPU per steady state, max error {max(eti):.1e} (sigma_min = "
+        f"{sigma:.2f} 1/s, slowest linearised mode)"
+    )
+    equal = "equal accuracy" if max(eti) <= target else "time integration still LESS accurate"
+    print(f"ratio time integration / HBM ({equal}): {t_ti / t_hbm:.0f}x")
+    print(f"load average at the end {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":

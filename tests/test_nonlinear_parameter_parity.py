@@ -74,7 +74,16 @@ def test_time_samples_adapt_to_the_roller_exponent(machine):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the H-check's 'not converged' at H = 3 is not the subject
         r = parameter_response(
-            m, "forcing.0.amplitude", 2000.0, 2400.0, "N", 66.0, H=3, progress=False, shooting=False, step=0.2,
+            m,
+            "forcing.0.amplitude",
+            2000.0,
+            2400.0,
+            "N",
+            66.0,
+            H=3,
+            progress=False,
+            shooting=False,
+            step=0.2,
             h_check=0,
         )
     checks = r.continuation["aliasing"]
@@ -108,7 +117,16 @@ def test_time_samples_are_doubled_until_the_aliasing_check_holds(machine, monkey
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = parameter_response(
-            m, "forcing.0.amplitude", 2000.0, 2400.0, "N", 66.0, H=3, progress=False, shooting=False, step=0.2,
+            m,
+            "forcing.0.amplitude",
+            2000.0,
+            2400.0,
+            "N",
+            66.0,
+            H=3,
+            progress=False,
+            shooting=False,
+            step=0.2,
             h_check=0,
         )
     checks = r.continuation["aliasing"]

@@ -324,7 +324,9 @@ class ParameterResult(Result):
             u = _suffix(self.unit)
 
             def named(d):
-                return {(k + u if k in ("value", "at_value", "label_differences_at_value") else k): v for k, v in d.items()}
+                return {
+                    (k + u if k in ("value", "at_value", "label_differences_at_value") else k): v for k, v in d.items()
+                }
 
             hc = named(hc)
             if "per_point" in hc:
