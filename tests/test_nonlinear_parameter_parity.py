@@ -134,3 +134,57 @@ def test_time_samples_are_doubled_until_the_aliasing_check_holds(machine, monkey
     assert [c["time_samples"] for c in checks] == [checks[0]["time_samples"] * 2**k for k in range(len(checks))]
     assert all(a["relative_change"] > b["relative_change"] for a, b in zip(checks, checks[1:]))
     assert r.info["time_samples"] == checks[-1]["time_samples"]
+
+
+def test_branch_switching_at_a_symmetry_breaking_branch_point():
+    """Rigid support at 72.95 Hz, force amplitude 17-20 kN: the symmetric (vertical) solution passes a branch
+    point; the crossing branch (lateral x_i motion) continued to 20 kN solves the harmonic balance of the model
+    built directly at 20 kN, is stable where the symmetric one is not, and travels with the result."""
+    m = load_machine(CONFIG, [("support.type", "rigid")])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = parameter_response(
+            m,
+            "forcing.0.amplitude",
+            17000.0,
+            20000.0,
+            "N",
+            72.95,
+            H=7,
+            progress=False,
+            shooting=False,
+            h_check=0,
+            branch_points=True,
+        )
+    assert any(b["kind"] == "branch-point" for b in r.bifurcation_points)
+    assert len(r.crossing_branches) == 1
+    b = r.crossing_branches[0]
+    ix = r.dofs.index("x_i")
+    assert r.amplitude[:, ix].max() < 1e-12 and b.amplitude[-1, ix] > 1e-5
+    assert b.values[-1] == pytest.approx(20000.0, rel=1e-12)
+    assert b.stable[-1] and not r.stable[-1]
+    model = build_model(m.derive({"forcing.0.amplitude": "20 kN", **_fixed_kn(r)}))
+    hb = harmonic_balance_problem(model, 7, n_time=r.info["time_samples"])
+    f_ref = r.continuation["f_ref_n"]
+    assert np.linalg.norm(hb.residual(b.X[-1], 2 * math.pi * 72.95)) < 1e-8 * f_ref
+    back = ParameterResult.from_json(r.to_json(state=True))
+    assert back.to_json() == r.to_json() and np.array_equal(back.crossing_branches[0].X, b.X)
+    doc = r.report()
+    assert doc["branch_point_branches"][0]["born_at_n"] == b.continuation["born_at"]
+
+
+def test_cli_branch_points_with_a_parameter(run_cli, tmp_path):
+    import json
+    from pathlib import Path
+
+    config = Path(__file__).resolve().parents[1] / CONFIG
+    p = run_cli(
+        "hbm", config, "--set", "support.type=rigid", "--parameter", "forcing.0.amplitude=17 kN:20 kN",
+        "--frequency", "72.95 Hz", "--branch-points", "--no-shooting", "--h-check", "0", "--json",
+        "--plot", tmp_path / "p.png",
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout)
+    assert len(doc["branch_point_branches"]) == 1 and (tmp_path / "p.png").stat().st_size > 0
+    b = doc["branch_point_branches"][0]
+    assert 17000 < b["born_at_n"] < 20000 and b["points"][-1]["amplitude"]["x_i"] > 1e-5

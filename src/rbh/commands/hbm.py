@@ -173,10 +173,8 @@ def _run_parameter(args, machine, settings, csv_path, plot_path) -> int:
     for opt, given in (("--fmin", args.fmin), ("--fmax", args.fmax)):
         if given is not None:
             raise InputError(opt, given, "no value with --parameter (the frequency is fixed by --frequency)")
-    if args.period_doubling or args.branch_points:
-        raise InputError(
-            "--parameter", args.parameter, "no --period-doubling or --branch-points (frequency continuation only)"
-        )
+    if args.period_doubling:
+        raise InputError("--parameter", args.parameter, "no --period-doubling (frequency continuation only)")
     f_hz = parse_quantity(args.frequency, "--frequency", "frequency", positive=True)
     key, lo, hi, unit = parse_parameter_range(args.parameter)
     H = args.harmonics or settings.harmonics
@@ -198,6 +196,7 @@ def _run_parameter(args, machine, settings, csv_path, plot_path) -> int:
         step=args.step,
         shooting=not args.no_shooting,
         h_check=args.h_check,
+        branch_points=args.branch_points,
     )
     if csv_path:
         result.to_csv(csv_path)

@@ -262,6 +262,8 @@ class ParameterResult(Result):
     det_sign: np.ndarray = field(default=None, repr=False)
     continuation: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
+    #: branches crossing this one at its branch points (``parameter_response(..., branch_points=True)``)
+    crossing_branches: list = field(default_factory=list)
 
     def __len__(self):
         return int(self.values.size)
@@ -313,6 +315,15 @@ class ParameterResult(Result):
                 for b in self.bifurcation_points
             ],
             "continuation": self._continuation_report(),
+            "branch_point_branches": [
+                {
+                    "born_at" + _suffix(self.unit): b.continuation.get("born_at"),
+                    self.key: b.values.tolist(),
+                    "points": b.to_dict()["points"],
+                    "continuation": b._continuation_report(),
+                }
+                for b in self.crossing_branches
+            ],
             "model": self.info,
         }
 
@@ -380,6 +391,13 @@ class ParameterResult(Result):
                     )
                 )
         lines.append(f"continuation: {self.continuation.get('stopped', '')}")
+        for b in self.crossing_branches:
+            j = int(np.argmax(b.amplitude.max(axis=0)))
+            lines.append(
+                f"branch from the branch point at {b.continuation.get('born_at', float('nan')):.6g} {u}: {len(b)} "
+                f"points, {b.values.min():.6g}-{b.values.max():.6g} {u}, largest peak {b.amplitude[:, j].max():.4e} m "
+                f"({b.dofs[j]}), {int(np.sum(b.stable))} stable"
+            )
         return "\n".join(lines)
 
     def plot(self, path=None, dof: str | None = None, title: str | None = None, ax=None):
@@ -415,6 +433,15 @@ class ParameterResult(Result):
                 label=None if name in shown else name,
             )
             shown.add(name)
+        for b in self.crossing_branches:
+            for j, d in enumerate(b.dofs):
+                a = b.amplitude[:, j]
+                if dof is not None and d != dof or not np.max(a) > 1e-6 * top:
+                    continue
+                ax.semilogy(
+                    b.values, np.where(b.stable, a, np.nan), ":", color="k", lw=1.4, label=f"{d}, crossing branch"
+                )
+                ax.semilogy(b.values, np.where(_unstable_segments(b.stable), a, np.nan), ":", color="0.6", lw=1.0)
         ax.set_xlabel(f"{self.parameter} [{self.unit}]")
         ax.set_ylabel("peak |q - mean| [m]")
         ax.legend(title="solid: stable, dashed: unstable", fontsize=8, title_fontsize=8)
@@ -463,12 +490,15 @@ def parameter_response(
     shooting: bool = True,
     h_check: int | None = None,
     progress: bool | None = None,
+    branch_points: bool = False,
 ) -> ParameterResult:
     """Continue the periodic response at ``f_hz`` in the configuration value ``key`` from ``lo`` to ``hi`` (SI).
 
     ``h_check`` (default 2 H; 0 skips it): harmonics with which a few points
     are re-solved at their parameter value (``continuation.h_convergence``;
-    warned above 1 %).
+    warned above 1 %).  ``branch_points``: follow the branch crossing this one
+    at each point flagged ``branch-point`` (e.g. the asymmetric solution after
+    a symmetry-breaking point) within [lo, hi] (``crossing_branches``).
 
     Raises
     ------
@@ -477,8 +507,7 @@ def parameter_response(
         solution at the start.
     """
     from .model import build_model
-    from .response import H_TOLERANCE, _scales, extended_det_signs, one_blas_thread
-    from .stability import STABILITY_TOL
+    from .response import H_TOLERANCE, _scales, one_blas_thread
 
     if not (math.isfinite(f_hz) and f_hz > 0):
         raise InputError("frequency", f_hz, "a frequency > 0 Hz")
@@ -542,27 +571,8 @@ def parameter_response(
     branch, alias_checks = _aliasing_adapted(prob, run, n_time)
     t_cont = time.perf_counter() - t0
     P = len(branch.omega)
-    mus, methods = [], []
-    for i in range(P):
-        st = stability(prob.hb_at(branch.omega[i]), branch.X[i : i + 1], np.array([w]), shooting=shooting)
-        mus.append(st.multipliers[0])
-        methods.append(st.method[0])
-    mu = np.array(mus)
-    stable = np.abs(mu[:, 0]) <= 1 + STABILITY_TOL
-    det = extended_det_signs(prob, branch)
-    flags = bifurcations(mu, branch.tangent[:, -1], det)
-    points = []
-    for i, k in enumerate(flags):
-        if not k:
-            continue
-        rec = {"index": i, "kind": k, "value": float(branch.omega[i])}
-        if k == "fold":
-            got = refine_fold(prob, branch, i)
-            if got is not None:
-                rec.update({"value": got[1], "refined": True, "nearest_point_value": float(branch.omega[i])})
-        points.append(rec)
-    A = np.array([prob.hb_at(p).peak_amplitudes(X) for X, p in zip(branch.X, branch.omega)])
-    mean = branch.X.reshape(P, -1, prob.hb0.n)[:, 0, :]
+    mu, methods, stable, det, flags, points = _labels(prob, branch, shooting)
+    A, mean = _amplitudes(prob, branch)
     reached = branch.stopped == "reached the end frequency"
     if reached:
         stopped = "reached the end value"
@@ -605,6 +615,9 @@ def parameter_response(
         )
     if not reached:
         warnings.warn(f"parameter continuation did not reach {key} = {hi:g} {unit}: {cont['stopped']}", RbhWarning)
+    crossing = []
+    if branch_points:
+        crossing = _crossing_branches(prob, branch, flags, key, unit, f_hz, H, m0, shooting, max_points, step, lo, hi)
     bar.done(f"{P} points")
     info = m0.describe()
     info["time_samples"] = prob.n_time
@@ -628,6 +641,7 @@ def parameter_response(
         det,
         cont,
         info,
+        crossing,
     )
 
 
@@ -691,6 +705,100 @@ def _h_check(prob, branch, A, flags, H2, x_ref, f_ref, n_checks=6, mu=None, shoo
                 "labels_agree": all(r["stable"] == r["stable_check"] for r in per_point),
                 "label_differences_at_value": [r["value"] for r in per_point if r["stable"] != r["stable_check"]],
             }
+        )
+    return out
+
+
+def _labels(prob, branch, shooting):
+    """Multipliers, methods, labels, extended-determinant signs, flags and (refined) bifurcation points."""
+    from .response import extended_det_signs
+    from .stability import STABILITY_TOL
+
+    mus, methods = [], []
+    for i in range(len(branch.omega)):
+        st = stability(prob.hb_at(branch.omega[i]), branch.X[i : i + 1], np.array([prob.omega]), shooting=shooting)
+        mus.append(st.multipliers[0])
+        methods.append(st.method[0])
+    mu = np.array(mus)
+    stable = np.abs(mu[:, 0]) <= 1 + STABILITY_TOL
+    det = extended_det_signs(prob, branch)
+    flags = bifurcations(mu, branch.tangent[:, -1], det)
+    points = []
+    for i, k in enumerate(flags):
+        if not k:
+            continue
+        rec = {"index": i, "kind": k, "value": float(branch.omega[i])}
+        if k == "fold":
+            got = refine_fold(prob, branch, i)
+            if got is not None:
+                rec.update({"value": got[1], "refined": True, "nearest_point_value": float(branch.omega[i])})
+        points.append(rec)
+    return mu, methods, stable, det, flags, points
+
+
+def _amplitudes(prob, branch):
+    """Peak amplitudes (P, n) at each point's p and the means (P, n)."""
+    A = np.array([prob.hb_at(p).peak_amplitudes(X) for X, p in zip(branch.X, branch.omega)])
+    return A, branch.X.reshape(len(branch.omega), -1, prob.hb0.n)[:, 0, :]
+
+
+def _crossing_branches(prob, branch, flags, key, unit, f_hz, H, m0, shooting, max_points, step, lo, hi) -> list:
+    """The branches crossing ``branch`` at its branch points (:func:`rbh.nonlinear.continuation.switch_branch`
+    with p in place of omega), each as a :class:`ParameterResult` with its own labels."""
+    from .continuation import switch_branch
+
+    out = []
+    for i, k in enumerate(flags):
+        if k != "branch-point":
+            continue
+        try:
+            with warnings.catch_warnings():
+                warnings.filterwarnings("ignore", message="harmonic-balance continuation stopped", category=RbhWarning)
+                b = switch_branch(prob, branch, i, min(lo, hi), max(lo, hi), max_points=max_points, h_max=step)
+        except NewtonFailure as exc:
+            warnings.warn(
+                f"no branch followed from the branch point at {key} = {branch.omega[i]:.6g} {unit}: {exc}", RbhWarning
+            )
+            continue
+        # two branch points joined by one crossing branch give it twice: keep it once
+        if any(
+            len(o.values) == len(b.omega)
+            and np.allclose(o.values, b.omega, rtol=1e-6)
+            and np.allclose(o.X, b.X, rtol=1e-6, atol=1e-9 * np.max(np.abs(b.X)))
+            for o in out
+        ):
+            continue
+        mu, methods, stable, det, fl, pts = _labels(prob, b, shooting)
+        A, mean = _amplitudes(prob, b)
+        cont = {
+            "n_points": len(b.omega),
+            "stopped": "left the parameter range" if b.stopped == "left the frequency range" else b.stopped,
+            "born_at": float(branch.omega[i]),
+            "steps_rejected": int(b.steps_rejected),
+        }
+        info = {"time_samples": prob.n_time}
+        out.append(
+            ParameterResult(
+                key,
+                unit,
+                b.omega.copy(),
+                float(f_hz),
+                b.X,
+                tuple(m0.dofs),
+                H,
+                m0.mode,
+                A,
+                mean,
+                stable,
+                mu,
+                methods,
+                fl,
+                pts,
+                b.tangent,
+                det,
+                cont,
+                info,
+            )
         )
     return out
 
