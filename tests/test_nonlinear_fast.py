@@ -101,3 +101,20 @@ def test_one_state_cage_average_equals_the_batched_law(hc):
         F1, K1 = hc.averaged_force_and_stiffness(d[i, 0], d[i, 1])
         assert np.max(np.abs(F1 - F[i])) <= 1e-13 * max(np.max(np.abs(F)), 1e-300)
         assert np.max(np.abs(K1 - K[i])) <= 1e-13 * np.max(np.abs(K))
+
+
+def test_extended_determinant_signs_from_the_continuation_equal_the_recomputed_ones(forced):
+    """det [dR/dY; t_new] = det [dR/dY; t_old] |u| (u the unnormalised tangent): the continuation's own
+    Jacobians give the signs that extended_det_signs otherwise recomputes point by point."""
+    import dataclasses
+
+    from rbh.nonlinear.continuation import continue_branch
+    from rbh.nonlinear.response import extended_det_signs
+
+    hb, solution = forced
+    X0, w0 = solution(55.0)
+    br = continue_branch(hb, X0, w0, 2 * math.pi * 70.0, x_ref=1e-4, f_ref=1e3, max_points=80)
+    assert br.det_sign is not None and len(br.det_sign) == len(br.omega)
+    again = extended_det_signs(hb, dataclasses.replace(br, det_sign=None))
+    assert np.array_equal(br.det_sign, again)
+    assert np.any(again > 0) or np.any(again < 0)

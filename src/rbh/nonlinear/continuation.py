@@ -68,6 +68,8 @@ class Branch:
     stopped: str = ""
     steps_rejected: int = 0
     extra: dict = field(default_factory=dict)
+    #: sign of det [dR/dY; t^T] at each point (scaled), from the continuation's own augmented Jacobians
+    det_sign: np.ndarray | None = None
 
 
 def _augmented(hb: HarmonicBalance, Y, t, Yp, x_ref, w_ref, f_ref, jac=True):
@@ -119,7 +121,7 @@ def tangent_from(J: np.ndarray, t_old: np.ndarray) -> np.ndarray:
     return t / np.linalg.norm(t)
 
 
-def _land(hb, Xs, ws, ts, its, omega_end, x_ref, w_ref, f_ref, tol):
+def _land(hb, Xs, ws, ts, its, omega_end, x_ref, w_ref, f_ref, tol, signs=None):
     """Replace the point that overshot omega_end by the solution at omega_end (if Newton finds it)."""
     w1, w2 = ws[-2], ws[-1]
     if w2 == omega_end or w1 == w2:
@@ -138,6 +140,8 @@ def _land(hb, Xs, ws, ts, its, omega_end, x_ref, w_ref, f_ref, tol):
     if t @ ts[-1] < 0.9:  # not the same branch
         return
     Xs[-1], ws[-1], ts[-1], its[-1] = X, omega_end, t, it
+    if signs is not None:
+        signs[-1] = float(np.linalg.slogdet(J)[0])
 
 
 def continue_branch(
@@ -220,6 +224,8 @@ def continue_branch(
         _, J, _ = _augmented(hb, Y0, tangent0, Y0, x_ref, w_ref, f_ref)
         t = tangent_from(J, tangent0)
     t /= np.linalg.norm(t)
+    Y0 = np.append(X / x_ref, omega0 / w_ref)
+    signs = [float(np.linalg.slogdet(_augmented(hb, Y0, t, Y0, x_ref, w_ref, f_ref)[1])[0])]
     Xs, ws, ts, its = [X.copy()], [omega0], [t.copy()], [it0]
     rejected = 0
     stopped = "reached the end frequency"
@@ -255,6 +261,9 @@ def continue_branch(
                 break
             continue
         Y, t = Yn, tn
+        # det [dR/dY; t_new] = det [dR/dY; t_old] |u| with u the unnormalised tangent (t_old . u = 1): the
+        # corrector's Jacobian J (last row t_old) has the sign of the extended determinant at the new point
+        signs.append(float(np.linalg.slogdet(J)[0]))
         w = Y[-1] * w_ref
         Xs.append(Y[:-1] * x_ref)
         ws.append(w)
@@ -265,10 +274,10 @@ def continue_branch(
         if bounds is not None:
             if not bounds[0] <= w <= bounds[1]:
                 stopped = "left the frequency range"
-                _land(hb, Xs, ws, ts, its, bounds[0] if w < bounds[0] else bounds[1], x_ref, w_ref, f_ref, tol)
+                _land(hb, Xs, ws, ts, its, bounds[0] if w < bounds[0] else bounds[1], x_ref, w_ref, f_ref, tol, signs)
                 break
         elif (w - omega_end) * direction >= 0:
-            _land(hb, Xs, ws, ts, its, omega_end, x_ref, w_ref, f_ref, tol)
+            _land(hb, Xs, ws, ts, its, omega_end, x_ref, w_ref, f_ref, tol, signs)
             break
         elif (w - omega0) * direction < -0.05 * span:
             stopped = "the branch turned back below the start frequency"
@@ -280,7 +289,17 @@ def continue_branch(
         h = min(h_max, max(h_min, h * min(2.0, max(0.5, math.sqrt(n_target / max(it, 1))))))
     extra = {"kinks_hz": kink_hz, "kink_angles_deg": kink_deg, "max_angle_deg": math.degrees(max_angle)}
     return Branch(
-        np.array(Xs), np.array(ws), np.array(ts), np.array(its), x_ref, w_ref, f_ref, stopped, rejected, extra
+        np.array(Xs),
+        np.array(ws),
+        np.array(ts),
+        np.array(its),
+        x_ref,
+        w_ref,
+        f_ref,
+        stopped,
+        rejected,
+        extra,
+        np.array(signs),
     )
 
 

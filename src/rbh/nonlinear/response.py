@@ -444,7 +444,11 @@ def aliasing(hb: HarmonicBalance, X: np.ndarray) -> float:
 def extended_det_signs(hb: HarmonicBalance, branch: Branch) -> np.ndarray:
     """Sign of det [dR/dX dR/domega; t^T] (scaled as in the continuation) at each point of ``branch``.
 
-    ``hb`` may be any problem with ``residual_and_jacobians(X, s)`` and ``m`` (a parameter continuation too)."""
+    ``hb`` may be any problem with ``residual_and_jacobians(X, s)`` and ``m`` (a parameter continuation too).
+    A branch that carries the signs from its continuation (``branch.det_sign``) is not re-evaluated."""
+    signs = getattr(branch, "det_sign", None)
+    if signs is not None and len(signs) == len(branch.omega):
+        return np.asarray(signs, dtype=float)
     out = np.empty(len(branch.omega))
     for p, (X, w, t) in enumerate(zip(branch.X, branch.omega, branch.tangent)):
         _, JX, Jw = hb.residual_and_jacobians(X, w)
