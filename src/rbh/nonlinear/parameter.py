@@ -22,6 +22,13 @@ residual); stability is the Floquet analysis of
 :func:`rbh.nonlinear.stability.stability` on the problem at each point's p,
 and turning points in p are flagged ``fold`` and refined
 (:func:`rbh.nonlinear.continuation.refine_fold`).
+
+The frequency mode's checks apply: the AFT sample count starts from the
+contact exponent's default and is doubled until the nonlinear force's
+retained harmonics change by less than 1e-3 from N to 2N samples
+(``continuation.aliasing``), and the convergence check in H compares the
+largest |Floquet multiplier| and the stability labels of the re-solved
+points as well as their amplitudes (``continuation.h_convergence``).
 """
 
 from __future__ import annotations
@@ -176,6 +183,12 @@ class ParameterProblem:
         self.m = self.hb0.m
         self._cache: dict[float, HarmonicBalance] = {}
 
+    def with_time_samples(self, n_time: int) -> None:
+        """Use ``n_time`` AFT samples from now on (the problems built at earlier values are dropped)."""
+        self.hb0 = self._hbp(self.base, self.H, n_time=int(n_time))
+        self.n_time = self.hb0.n_time
+        self._cache.clear()
+
     @staticmethod
     def _value(model, f):
         if f == "clearance":
@@ -267,6 +280,8 @@ class ParameterResult(Result):
     det_sign: np.ndarray = field(default=None, repr=False)
     continuation: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
+    #: branches crossing this one at its branch points (``parameter_response(..., branch_points=True)``)
+    crossing_branches: list = field(default_factory=list)
 
     def __len__(self):
         return int(self.values.size)
@@ -317,9 +332,36 @@ class ParameterResult(Result):
                 }
                 for b in self.bifurcation_points
             ],
-            "continuation": self.continuation,
+            "continuation": self._continuation_report(),
+            "branch_point_branches": [
+                {
+                    "born_at" + _suffix(self.unit): b.continuation.get("born_at"),
+                    self.key: b.values.tolist(),
+                    "points": b.to_dict()["points"],
+                    "continuation": b._continuation_report(),
+                }
+                for b in self.crossing_branches
+            ],
             "model": self.info,
         }
+
+    def _continuation_report(self) -> dict:
+        """:attr:`continuation` with the parameter values of the H-check named by their unit."""
+        cont = dict(self.continuation)
+        hc = cont.get("h_convergence")
+        if hc:
+            u = _suffix(self.unit)
+
+            def named(d):
+                return {
+                    (k + u if k in ("value", "at_value", "label_differences_at_value") else k): v for k, v in d.items()
+                }
+
+            hc = named(hc)
+            if "per_point" in hc:
+                hc["per_point"] = [named(r) for r in hc["per_point"]]
+            cont["h_convergence"] = hc
+        return cont
 
     def csv_rows(self):
         header = [f"{self.parameter} [{self.unit}]", "stable", "max_multiplier", "bifurcation"]
@@ -357,7 +399,23 @@ class ParameterResult(Result):
                 f"amplitudes {hc['max_relative_change']:.3g} at {hc['at_value']:.6g} {u} "
                 f"({hc['points_checked']} points)"
             )
+            if "max_multiplier_change" in hc:
+                lines.append(
+                    f"  largest |multiplier| changes by {hc['max_multiplier_change']:.3g}; labels "
+                    + (
+                        "agree"
+                        if hc["labels_agree"]
+                        else "DIFFER at " + ", ".join(f"{v:.6g}" for v in hc["label_differences_at_value"]) + f" {u}"
+                    )
+                )
         lines.append(f"continuation: {self.continuation.get('stopped', '')}")
+        for b in self.crossing_branches:
+            j = int(np.argmax(b.amplitude.max(axis=0)))
+            lines.append(
+                f"branch from the branch point at {b.continuation.get('born_at', float('nan')):.6g} {u}: {len(b)} "
+                f"points, {b.values.min():.6g}-{b.values.max():.6g} {u}, largest peak {b.amplitude[:, j].max():.4e} m "
+                f"({b.dofs[j]}), {int(np.sum(b.stable))} stable"
+            )
         return "\n".join(lines)
 
     def plot(self, path=None, dof: str | None = None, title: str | None = None, ax=None):
@@ -393,6 +451,15 @@ class ParameterResult(Result):
                 label=None if name in shown else name,
             )
             shown.add(name)
+        for b in self.crossing_branches:
+            for j, d in enumerate(b.dofs):
+                a = b.amplitude[:, j]
+                if dof is not None and d != dof or not np.max(a) > 1e-6 * top:
+                    continue
+                ax.semilogy(
+                    b.values, np.where(b.stable, a, np.nan), ":", color="k", lw=1.4, label=f"{d}, crossing branch"
+                )
+                ax.semilogy(b.values, np.where(_unstable_segments(b.stable), a, np.nan), ":", color="0.6", lw=1.0)
         ax.set_xlabel(f"{self.parameter} [{self.unit}]")
         ax.set_ylabel("peak |q - mean| [m]")
         ax.legend(title="solid: stable, dashed: unstable", fontsize=8, title_fontsize=8)
@@ -441,12 +508,15 @@ def parameter_response(
     shooting: bool = True,
     h_check: int | None = None,
     progress: bool | None = None,
+    branch_points: bool = False,
 ) -> ParameterResult:
     """Continue the periodic response at ``f_hz`` in the configuration value ``key`` from ``lo`` to ``hi`` (SI).
 
     ``h_check`` (default 2 H; 0 skips it): harmonics with which a few points
     are re-solved at their parameter value (``continuation.h_convergence``;
-    warned above 1 %).
+    warned above 1 %).  ``branch_points``: follow the branch crossing this one
+    at each point flagged ``branch-point`` (e.g. the asymmetric solution after
+    a symmetry-breaking point) within [lo, hi] (``crossing_branches``).
 
     Raises
     ------
@@ -455,8 +525,7 @@ def parameter_response(
         solution at the start.
     """
     from .model import build_model
-    from .response import H_TOLERANCE, _scales, extended_det_signs, one_blas_thread
-    from .stability import STABILITY_TOL
+    from .response import H_TOLERANCE, _scales, one_blas_thread
 
     if not (math.isfinite(f_hz) and f_hz > 0):
         raise InputError("frequency", f_hz, "a frequency > 0 Hz")
@@ -472,7 +541,9 @@ def parameter_response(
     fixed = {}
     settings = machine.extras.get("nonlinear")
     if settings is not None and settings.K_n == "from-k_b":
-        fixed["nonlinear.K_n"] = f"{base.contact.K_n!r} N/m^{base.contact.exponent!r}"
+        # the exponent as settings.parse_contact_constant writes the unit (12 digits): with all 17 of 10/9 the
+        # unit would be a different power of m and the value refused
+        fixed["nonlinear.K_n"] = f"{base.contact.K_n!r} N/m^{base.contact.exponent:.12g}"
 
     def models(p):
         try:
@@ -515,30 +586,11 @@ def parameter_response(
                 progress=_Points(bar, key),
             )
 
-    branch = run()
+    branch, alias_checks = _aliasing_adapted(prob, run, n_time)
     t_cont = time.perf_counter() - t0
     P = len(branch.omega)
-    mus, methods = [], []
-    for i in range(P):
-        st = stability(prob.hb_at(branch.omega[i]), branch.X[i : i + 1], np.array([w]), shooting=shooting)
-        mus.append(st.multipliers[0])
-        methods.append(st.method[0])
-    mu = np.array(mus)
-    stable = np.abs(mu[:, 0]) <= 1 + STABILITY_TOL
-    det = extended_det_signs(prob, branch)
-    flags = bifurcations(mu, branch.tangent[:, -1], det)
-    points = []
-    for i, k in enumerate(flags):
-        if not k:
-            continue
-        rec = {"index": i, "kind": k, "value": float(branch.omega[i])}
-        if k == "fold":
-            got = refine_fold(prob, branch, i)
-            if got is not None:
-                rec.update({"value": got[1], "refined": True, "nearest_point_value": float(branch.omega[i])})
-        points.append(rec)
-    A = np.array([prob.hb_at(p).peak_amplitudes(X) for X, p in zip(branch.X, branch.omega)])
-    mean = branch.X.reshape(P, -1, prob.hb0.n)[:, 0, :]
+    mu, methods, stable, det, flags, points = _labels(prob, branch, shooting)
+    A, mean = _amplitudes(prob, branch)
     reached = branch.stopped == "reached the end frequency"
     if reached:
         stopped = "reached the end value"
@@ -563,16 +615,27 @@ def parameter_response(
         "model_arrays_depending_on_parameter": list(prob.varying),
         "seconds": {"continuation": t_cont, "total": time.perf_counter() - t0},
     }
-    cont["h_convergence"] = _h_check(prob, branch, A, flags, h_check, x_ref, f_ref)
+    cont["aliasing"] = alias_checks
+    cont["h_convergence"] = _h_check(prob, branch, A, flags, h_check, x_ref, f_ref, mu=mu, shooting=shooting)
     hc = cont["h_convergence"]
-    if hc and hc["max_relative_change"] > H_TOLERANCE:
+    if hc.get("points_checked") and hc["max_relative_change"] > H_TOLERANCE:
         warnings.warn(
             f"harmonic balance not converged in H: the peak amplitudes change by "
             f"{100 * hc['max_relative_change']:.2g} % from H = {H} to {hc['H_check']}; raise --harmonics",
             RbhWarning,
         )
+    if not hc.get("labels_agree", True):
+        warnings.warn(
+            f"harmonic balance not converged in H: stability labels differ from H = {H} to {hc['H_check']} at "
+            f"{key} = " + ", ".join(f"{v:.6g}" for v in hc["label_differences_at_value"]) + f" {unit}; "
+            "raise --harmonics",
+            RbhWarning,
+        )
     if not reached:
         warnings.warn(f"parameter continuation did not reach {key} = {hi:g} {unit}: {cont['stopped']}", RbhWarning)
+    crossing = []
+    if branch_points:
+        crossing = _crossing_branches(prob, branch, flags, key, unit, f_hz, H, m0, shooting, max_points, step, lo, hi)
     bar.done(f"{P} points")
     info = m0.describe()
     info["time_samples"] = prob.n_time
@@ -596,17 +659,26 @@ def parameter_response(
         det,
         cont,
         info,
+        crossing,
     )
 
 
-def _h_check(prob, branch, A, flags, H2, x_ref, f_ref, n_checks=6) -> dict:
-    """Re-solve a few points (away from bifurcations, at their p) with ``H2`` harmonics; the change of peaks."""
+def _h_check(prob, branch, A, flags, H2, x_ref, f_ref, n_checks=6, mu=None, shooting=True) -> dict:
+    """Re-solve a few points (away from bifurcations, at their p) with ``H2`` harmonics: the change of the peaks,
+    and with ``mu (P, 2n)`` (the branch's multipliers) of the largest |multiplier| and of the stability labels.
+
+    The re-solved points get the same stability analysis as the branch
+    (:func:`rbh.nonlinear.stability.stability`: HBM monodromy, Hill's check,
+    shooting where contacts change and the label is not clear-cut)."""
+    from .response import MAX_STABILITY_STEPS
+    from .stability import STABILITY_TOL
+
     if not H2:
         return {}
     P = len(branch.omega)
     near = {j for i, k in enumerate(flags) if k for j in range(i - 2, i + 3)}
     idx = [i for i in sorted(set(np.linspace(0, P - 1, min(n_checks, P)).astype(int).tolist())) if i not in near]
-    changes, at = [], []
+    changes, at, per_point = [], [], []
     for i in idx:
         hb = prob.hb_at(branch.omega[i])
         hb2 = hb.with_harmonics(H2, n_time=max(hb.n_time, default_time_samples(H2, prob.base.contact.exponent)))
@@ -617,16 +689,161 @@ def _h_check(prob, branch, A, flags, H2, x_ref, f_ref, n_checks=6) -> dict:
         A2 = hb2.peak_amplitudes(X2)
         changes.append(float(np.max(np.abs(A2 - A[i])) / max(float(np.max(A[i])), 1e-300)))
         at.append(float(branch.omega[i]))
+        rec = {"value": float(branch.omega[i]), "relative_change": changes[-1]}
+        if mu is not None:
+            st2 = stability(
+                hb2, X2[None], np.array([prob.omega]), steps=min(2 * hb2.n_time, MAX_STABILITY_STEPS), shooting=shooting
+            )
+            m1, m2 = float(np.abs(mu[i, 0])), float(np.abs(st2.multipliers[0, 0]))
+            rec.update(
+                {
+                    "max_multiplier": m1,
+                    "max_multiplier_check": m2,
+                    "stable": bool(m1 <= 1 + STABILITY_TOL),
+                    "stable_check": bool(m2 <= 1 + STABILITY_TOL),
+                    "stability_method_check": st2.method[0],
+                }
+            )
+        per_point.append(rec)
     if not changes:
         return {"H_check": H2, "points_checked": 0}
     j = int(np.argmax(changes))
-    return {
+    out = {
         "H": prob.H,
         "H_check": H2,
         "points_checked": len(changes),
         "max_relative_change": changes[j],
         "at_value": at[j],
+        "per_point": per_point,
     }
+    if mu is not None:
+        out.update(
+            {
+                "max_multiplier_change": max(abs(r["max_multiplier_check"] - r["max_multiplier"]) for r in per_point),
+                "labels_agree": all(r["stable"] == r["stable_check"] for r in per_point),
+                "label_differences_at_value": [r["value"] for r in per_point if r["stable"] != r["stable_check"]],
+            }
+        )
+    return out
+
+
+def _labels(prob, branch, shooting):
+    """Multipliers, methods, labels, extended-determinant signs, flags and (refined) bifurcation points."""
+    from .response import extended_det_signs
+    from .stability import STABILITY_TOL
+
+    mus, methods = [], []
+    for i in range(len(branch.omega)):
+        st = stability(prob.hb_at(branch.omega[i]), branch.X[i : i + 1], np.array([prob.omega]), shooting=shooting)
+        mus.append(st.multipliers[0])
+        methods.append(st.method[0])
+    mu = np.array(mus)
+    stable = np.abs(mu[:, 0]) <= 1 + STABILITY_TOL
+    det = extended_det_signs(prob, branch)
+    flags = bifurcations(mu, branch.tangent[:, -1], det)
+    points = []
+    for i, k in enumerate(flags):
+        if not k:
+            continue
+        rec = {"index": i, "kind": k, "value": float(branch.omega[i])}
+        if k == "fold":
+            got = refine_fold(prob, branch, i)
+            if got is not None:
+                rec.update({"value": got[1], "refined": True, "nearest_point_value": float(branch.omega[i])})
+        points.append(rec)
+    return mu, methods, stable, det, flags, points
+
+
+def _amplitudes(prob, branch):
+    """Peak amplitudes (P, n) at each point's p and the means (P, n)."""
+    A = np.array([prob.hb_at(p).peak_amplitudes(X) for X, p in zip(branch.X, branch.omega)])
+    return A, branch.X.reshape(len(branch.omega), -1, prob.hb0.n)[:, 0, :]
+
+
+def _crossing_branches(prob, branch, flags, key, unit, f_hz, H, m0, shooting, max_points, step, lo, hi) -> list:
+    """The branches crossing ``branch`` at its branch points (:func:`rbh.nonlinear.continuation.switch_branch`
+    with p in place of omega), each as a :class:`ParameterResult` with its own labels."""
+    from .continuation import switch_branch
+
+    out = []
+    for i, k in enumerate(flags):
+        if k != "branch-point":
+            continue
+        try:
+            with warnings.catch_warnings():
+                warnings.filterwarnings("ignore", message="harmonic-balance continuation stopped", category=RbhWarning)
+                b = switch_branch(prob, branch, i, min(lo, hi), max(lo, hi), max_points=max_points, h_max=step)
+        except NewtonFailure as exc:
+            warnings.warn(
+                f"no branch followed from the branch point at {key} = {branch.omega[i]:.6g} {unit}: {exc}", RbhWarning
+            )
+            continue
+        # two branch points joined by one crossing branch give it twice: keep it once
+        if any(
+            len(o.values) == len(b.omega)
+            and np.allclose(o.values, b.omega, rtol=1e-6)
+            and np.allclose(o.X, b.X, rtol=1e-6, atol=1e-9 * np.max(np.abs(b.X)))
+            for o in out
+        ):
+            continue
+        mu, methods, stable, det, fl, pts = _labels(prob, b, shooting)
+        A, mean = _amplitudes(prob, b)
+        cont = {
+            "n_points": len(b.omega),
+            "stopped": "left the parameter range" if b.stopped == "left the frequency range" else b.stopped,
+            "born_at": float(branch.omega[i]),
+            "steps_rejected": int(b.steps_rejected),
+        }
+        info = {"time_samples": prob.n_time}
+        out.append(
+            ParameterResult(
+                key,
+                unit,
+                b.omega.copy(),
+                float(f_hz),
+                b.X,
+                tuple(m0.dofs),
+                H,
+                m0.mode,
+                A,
+                mean,
+                stable,
+                mu,
+                methods,
+                fl,
+                pts,
+                b.tangent,
+                det,
+                cont,
+                info,
+            )
+        )
+    return out
+
+
+def _aliasing_adapted(prob, run, n_time):
+    """Run the continuation, doubling the AFT samples (up to the frequency mode's bound) until the retained
+    harmonics of the nonlinear force change by at most the frequency mode's tolerance from N to 2N samples on a few
+    points of the branch; ``n_time`` given: no adaptation.  Returns (branch, the checks made)."""
+    from .response import ALIASING_TOLERANCE, MAX_TIME_SAMPLES, aliasing
+
+    checks = []
+    while True:
+        branch = run()
+        P = len(branch.omega)
+        idx = sorted(set(np.linspace(0, P - 1, min(8, P)).astype(int).tolist()))
+        a = max(aliasing(prob.hb_at(branch.omega[i]), branch.X[i : i + 1]) for i in idx)
+        checks.append({"time_samples": prob.n_time, "relative_change": a})
+        if n_time is not None or a <= ALIASING_TOLERANCE or 2 * prob.n_time > MAX_TIME_SAMPLES:
+            break
+        prob.with_time_samples(2 * prob.n_time)
+    if checks[-1]["relative_change"] > ALIASING_TOLERANCE:
+        warnings.warn(
+            f"AFT aliasing: the nonlinear force's harmonics change by {checks[-1]['relative_change']:.2g} "
+            f"(relative) from {prob.n_time} to {2 * prob.n_time} time samples; raise [nonlinear] time_samples",
+            RbhWarning,
+        )
+    return branch, checks
 
 
 class _Points:
