@@ -54,6 +54,12 @@ FORMER = [
         ["transient", "paper", "--t-end", "1", "--contact-mode", "frozen"],
         "contact_mode",
     ),
+    (["hbm", "paper", "--mode", "frozen"], ["hbm", "paper", "--contact-mode", "frozen"], "contact_mode"),
+    (
+        ["sweep", "paper", "--vary", "support.thickness=2e-3,3e-3", "--mode", "paired"],
+        ["sweep", "paper", "--vary", "support.thickness=2e-3,3e-3", "--combine", "paired"],
+        "combine",
+    ),
 ]
 
 
@@ -166,7 +172,7 @@ MEANINGS = {
 SAME_EVERYWHERE = {"--json", "--csv", "--plot", "--set", "--out", "--fmin", "--fmax", "--df", "--binary", "--force"}
 
 #: spellings that still mean different things, in commands another change rewrites now (see docs/cli.md)
-STILL_AMBIGUOUS = {"--mode", "--method"}
+STILL_AMBIGUOUS = {"--method"}
 
 
 def test_a_shared_option_means_one_thing():
@@ -275,7 +281,8 @@ def test_every_warning_has_a_kind():
         for rel, line, cat in found
         if cat not in kinds
         and not rel.startswith(WARN_ELSEWHERE)
-        and not (rel == "study/sweep.py" and cat == "category")  # re-issues caught warnings with their own kind
+        # a sweep re-issues the warnings it caught in its designs, each with its own kind
+        and not (rel.startswith("study/") and cat in ("category", "w.category"))
     ]
     assert not bad, bad
 

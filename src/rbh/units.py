@@ -14,7 +14,7 @@ import warnings
 from functools import lru_cache
 from pathlib import Path
 
-from .errors import InputError, RbhWarning
+from .errors import InputError, NumericalWarning
 
 __all__ = [
     "CACHE_ENV",
@@ -119,7 +119,7 @@ def registry():
         warnings.warn(
             f"the unit cache in {folder} is not usable ({type(exc).__name__}: {exc}); units are read without it "
             f"(set {CACHE_ENV} to another directory, or to 'off')",
-            RbhWarning,
+            NumericalWarning,
             stacklevel=2,
         )
         return _new_registry(pint, None)

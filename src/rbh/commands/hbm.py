@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..errors import InputError
 from ..units import parse_quantity
-from .common import add_config_arguments, add_output_arguments, emit, machine_from_args, output_paths
+from .common import add_config_arguments, add_deprecated_option, add_output_arguments, emit, machine_from_args, output_paths
 
 
 def add_parser(sub):
@@ -27,9 +27,10 @@ def add_parser(sub):
     p.add_argument(
         "--harmonics", type=int, metavar="H", help="harmonics retained (default: [nonlinear] harmonics, else 7)"
     )
-    p.add_argument(
-        "--mode", choices=["frozen", "cage-averaged", "rotating-cage"], help="contact mode (default: [nonlinear] mode)"
-    )
+    # --contact-mode as in rbh simulate and rbh nonlinear-modes (whose --mode is the number of a linear mode)
+    modes = ["frozen", "cage-averaged", "rotating-cage"]
+    add_deprecated_option(p, "--mode", "--contact-mode", dest="contact_mode", choices=modes)
+    p.add_argument("--contact-mode", choices=modes, help="contact mode (default: [nonlinear] mode)")
     p.add_argument("--subharmonic", type=int, metavar="NU", help="fundamental = excitation / NU (default 1)")
     p.add_argument(
         "--h-check", type=int, metavar="H2", help="harmonics of the convergence check (default 2 H; 0 skips it)"
@@ -110,7 +111,7 @@ def run(args) -> int:
         fmin = parse_quantity(args.fmin, "--fmin", "frequency", positive=True)
     if fmin == fmax:
         raise InputError("--fmax", fmax, "a frequency different from --fmin")
-    model = build_model(machine, mode=args.mode)
+    model = build_model(machine, mode=args.contact_mode)
     H = args.harmonics or settings.harmonics
     nu = args.subharmonic or settings.subharmonic
     if args.plot_dof is not None:
@@ -181,7 +182,7 @@ def _run_parameter(args, machine, settings, csv_path, plot_path) -> int:
     if args.plot_dof is not None:
         from ..nonlinear.model import build_model
 
-        build_model(machine, mode=args.mode).index(args.plot_dof, "--plot-dof")
+        build_model(machine, mode=args.contact_mode).index(args.plot_dof, "--plot-dof")
     result = parameter_response(
         machine,
         key,
@@ -190,7 +191,7 @@ def _run_parameter(args, machine, settings, csv_path, plot_path) -> int:
         unit,
         f_hz,
         H,
-        mode=args.mode,
+        mode=args.contact_mode,
         n_time=settings.time_samples,
         max_points=args.max_points,
         step=args.step,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 from ..errors import InputError
-from .common import add_config_arguments, check_output_path, emit
+from .common import add_config_arguments, add_deprecated_option, check_output_path, emit
 
 
 def add_parser(sub):
@@ -25,8 +25,10 @@ def add_parser(sub):
         help="a varied key: START:STOP:COUNT[:log] or a comma list, e.g. "
         '--vary support.thickness="1 mm:10 mm:1000" (repeatable)',
     )
+    # --combine, not --mode: --mode is the contact mode or a mode number in the nonlinear commands
+    add_deprecated_option(p, "--mode", "--combine", dest="combine", choices=("grid", "paired"))
     p.add_argument(
-        "--mode",
+        "--combine",
         choices=("grid", "paired"),
         default="grid",
         help="grid: every combination; paired: the k-th values of every key form design k",
@@ -118,7 +120,7 @@ def run(args) -> int:
         raise InputError("--chunk", args.chunk, "an integer >= 1")
     outputs = [o.strip() for o in args.outputs.split(",") if o.strip()]
     overrides = [parse_override(text) for text in args.overrides]
-    p = plan(args.config, _vary(args.vary), outputs, args.mode, _pairs(args.pair), None, overrides)
+    p = plan(args.config, _vary(args.vary), outputs, args.combine, _pairs(args.pair), None, overrides)
     with client_for(args.workers, args.scheduler) as client:
         ds = to_dataset(p, run_plan(p, args.chunk or CHUNK, client))
     png = None

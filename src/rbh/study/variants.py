@@ -34,7 +34,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, ValidityWarning
 
 __all__ = ["ArrayBuilder", "VECTOR_FIELDS"]
 
@@ -318,7 +318,7 @@ class ArrayBuilder:
                     + f"support ({kind}): static design strain {strain[j]:.4g} exceeds the allowable strain "
                     f"{allowable:g} (polyurethane creeps under sustained strain and heats under vibration; set "
                     "support.allowable_strain to change the limit)",
-                    _validity_warning(),
+                    ValidityWarning,
                     stacklevel=3,
                 )
         elif kind == "explicit" and self.machine.support.thickness is not None:
@@ -363,10 +363,6 @@ class ArrayBuilder:
                 warnings.warn(text, w.category, stacklevel=3)
 
 
-def _validity_warning():
-    from ..errors import ValidityWarning
-
-    return ValidityWarning
 
 
 def _kinds(machine) -> dict[str, str | None]:
