@@ -49,7 +49,6 @@ def test_the_library_names_python_parameters():
 
 #: modules another change owns now, whose messages still name a CLI flag (listed, to be cleaned up there)
 OWNED_ELSEWHERE = {
-    "study/cluster.py",  # "either --workers or --scheduler"
     "nonlinear/transient.py",  # "(or --forcing-frequency)"
     "nonlinear/modes.py",  # warnings "raise --harmonics"
     "nonlinear/parameter.py",

@@ -27,7 +27,7 @@ def client_for(workers: int | None = None, scheduler: str | None = None, timeout
     wait for ``scheduler`` (dask retries a refused connection until then).
     """
     if workers is not None and scheduler is not None:
-        raise InputError("workers", workers, "either --workers or --scheduler, not both")
+        raise InputError("workers", workers, "either `workers` or `scheduler`, not both")
     if workers is None and scheduler is None:
         yield None
         return
