@@ -179,7 +179,7 @@ def test_rotating_cage_balanced_rotor_equals_time_integration():
         assert abs(res.amplitude()[d] - a[model.index(d)]) / a[model.index(d)] < TOL
 
 
-@pytest.mark.slow  # a period-2T branch at H = 14 and 60 periods of time integration
+@pytest.mark.slow  # a period-2T branch at H = 14 and 30 periods of time integration
 def test_period_doubled_branch_equals_time_integration():
     """Without the layer, 1 kN: the y response parametrically excites the lateral mode at half its frequency.
 
@@ -213,6 +213,7 @@ def test_period_doubled_branch_equals_time_integration():
         if abs(hb1.peak_amplitudes(X1)[1] - hb2.peak_amplitudes(X)[1]) < 0.05 * hb2.peak_amplitudes(X)[1]:
             assert np.abs(floquet_multipliers(hb1, X1, 2 * np.pi * f)[0, 0]) > 1
     q0, v0 = hb2.state_at(X, 2 * np.pi * f)
-    res = simulate(model, 60 / f, 0.0, forcing_frequency_hz=f, initial=(q0, 1.01 * v0), rtol=1e-10)
+    # 30 periods at rtol 1e-9 land within 1.2e-4 of the HBM half-harmonic (60 at 1e-10: 8.8e-5), far inside TOL
+    res = simulate(model, 30 / f, 0.0, forcing_frequency_hz=f, initial=(q0, 1.01 * v0), rtol=1e-9)
     c = fourier_period(res.q[-2 * res.samples_per_period :, model.index("x_i")])
     assert abs(abs(c[1]) - half[model.index("x_i")]) / half[model.index("x_i")] < TOL
