@@ -32,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from . import compiled
 from ..system import coupled_groups
 
 __all__ = [
@@ -335,7 +336,15 @@ class Expansion:
         H = np.zeros((N, nf, nout, nin), dtype=complex)
         rows = max(1, int(max_bytes // (8 * nf * 8 + 1)))
         paired = self._pairs() if designs is None else None
-        for a in range(0, N, rows):
+        fast = compiled.kernels(N * nf * npole * nout * nin) if paired is not None else None
+        if fast is not None and np.all(paired[0]):
+            # every design in real pole pairs: one compiled loop over designs and points
+            w = omega if omega.ndim == 2 else omega[None, :]
+            fast.pair_sum(*(np.asarray(x, dtype=float) for x in paired[1:]), w, H)
+            N_done = N  # the designs without a trustworthy expansion are solved directly below
+        else:
+            N_done = 0
+        for a in range(N_done, N, rows):
             b = min(N, a + rows)
             w = omega[a:b] if omega.ndim == 2 else omega[None, :]  # (nb|1, nf)
             if paired is not None and np.all(paired[0][a:b]):
@@ -573,6 +582,12 @@ class BlockInverse:
         w4 = w2 * w2
         if out is None:
             out = np.empty((N, nf), dtype=float if squared else complex)
+        fast = compiled.kernels(2 * N * nf)  # a quartic: the work of two pole pairs per point
+        if fast is not None:
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                kernel = fast.block_squared if squared else fast.block_grid
+                kernel(self.num.astype(float, copy=False), self.det.astype(float, copy=False), w[0].copy(), out)
+            return out
         # scratch rows reused for every block: temporaries of this size would each be a fresh mmap
         dr, di, nr, ni, t, u = (np.empty((MAG_ROWS, nf)) for _ in range(6))
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):

@@ -37,6 +37,7 @@ import math
 import numpy as np
 
 from ..system import System, coupled_groups
+from . import compiled
 
 __all__ = ["ModalExpansion", "SELF_CHECK_RTOL", "cached_expansion"]
 
@@ -243,6 +244,10 @@ class ModalExpansion:
             H[...] = 0.0
             return H.reshape(nf, *self.shape)
         Hf = H.view(float)  # (nf, 2 nio): re, im interleaved
+        fast = compiled.kernels(nf * self.G.shape[0])
+        if fast is not None:  # one loop over the frequencies, no temporaries (and no blocks needed)
+            fast.modal_sum(np.ascontiguousarray(omega), *self._rows(), self.G, Hf)
+            return H.reshape(nf, *self.shape)
         block = self.BLOCK
         if self._exact_zero_division:
             # a pole on the imaginary axis: H is unbounded exactly there (inf or nan, refused by rbh.frf)
@@ -255,6 +260,16 @@ class ModalExpansion:
             for a in range(0, nf, block):
                 self._block(omega[a : a + block], Hf[a : a + block])
         return H.reshape(nf, *self.shape)
+
+    def _rows(self):
+        """(p, q, alpha^2, beta) as contiguous 1-D arrays (empty where there is no such pole), for the compiled sum."""
+        found = getattr(self, "_rows_1d", None)
+        if found is None:
+            empty = np.empty(0)
+            pq = (self.p[:, 0].copy(), self.q[:, 0].copy()) if self.npair else (empty, empty)
+            ab = (self.alpha2[:, 0].copy(), self.beta[:, 0].copy()) if self.nsingle else (empty, empty)
+            found = self._rows_1d = pq + ab
+        return found
 
     def _block(self, w, out):
         nf, npair, ns = w.size, self.npair, self.nsingle

@@ -1,0 +1,176 @@
+"""numba kernels of the FRF sums (imported only through :func:`rbh.analysis.compiled.kernels`).
+
+Each kernel is the arithmetic of its numpy counterpart as one loop over the
+frequencies, with the same formulas in the same order, so that the results
+agree to round-off:
+
+* :func:`modal_sum`: :meth:`rbh.analysis.modal_expansion.ModalExpansion._block`
+  (the real pole-pair / single-pole rows Z(omega) times G);
+* :func:`block_grid` and :func:`block_squared`: :meth:`rbh.analysis.batch.BlockInverse._grid`
+  (H = num / det of a 1- or 2-DOF block at s = i omega, or |H|^2);
+* :func:`pair_sum`: :meth:`rbh.analysis.batch.Expansion._sum_pairs` (the batched
+  real pole-pair sum of many designs);
+* :func:`squared_peaks`: the local maxima of |H|^2 = |num / det|^2 on the grid,
+  without storing the grid (for peaks alone).
+
+Signatures are explicit, so compiling (or loading from numba's cache) happens
+at import, where :func:`rbh.analysis.compiled.kernels` catches a failure.
+``error_model="numpy"``: a division by zero gives inf or nan, as in numpy (a
+pole on the imaginary axis), instead of raising.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, types
+
+_OPTS = dict(cache=True, nogil=True, error_model="numpy")
+
+_f8_1 = types.float64[::1]
+_f8_2c = types.float64[:, ::1]
+_f8_2a = types.float64[:, :]
+
+
+@njit(types.void(_f8_1, _f8_1, _f8_1, _f8_1, _f8_1, _f8_2c, _f8_2c), **_OPTS)
+def modal_sum(w, p, q, alpha2, beta, G, out):
+    """out[k] = Z(w[k]) @ G: pair rows (A, B, wA, wB) / den and single-pole rows (1, w - beta) / den."""
+    nf, npair, ns, nc = w.size, p.size, alpha2.size, G.shape[1]
+    o = 4 * npair
+    acc = np.empty(nc)
+    for k in range(nf):
+        wk = w[k]
+        w2 = wk * wk
+        for c in range(nc):
+            acc[c] = 0.0
+        for r in range(npair):
+            A = q[r] - w2
+            B = p[r] * wk
+            den = A * A + B * B
+            A = A / den
+            B = B / den
+            wA = A * wk
+            wB = B * wk
+            for c in range(nc):
+                acc[c] += A * G[r, c] + B * G[npair + r, c] + wA * G[2 * npair + r, c] + wB * G[3 * npair + r, c]
+        for r in range(ns):
+            V = wk - beta[r]
+            S = 1.0 / (V * V + alpha2[r])
+            V = V * S
+            for c in range(nc):
+                acc[c] += S * G[o + r, c] + V * G[o + ns + r, c]
+        for c in range(nc):
+            out[k, c] = acc[c]
+
+
+@njit(types.void(_f8_2a, _f8_2a, _f8_1, types.complex128[:, :]), **_OPTS)
+def block_grid(num, det, w, out):
+    """out[d, k] = num_d(i w_k) / det_d(i w_k), num (N, 3) and det (N, 5) highest power first."""
+    N, nf = num.shape[0], w.size
+    for d in range(N):
+        c0, c1, c2, c3, c4 = det[d, 0], det[d, 1], det[d, 2], det[d, 3], det[d, 4]
+        n2, n1, n0 = num[d, 0], num[d, 1], num[d, 2]
+        for k in range(nf):
+            wk = w[k]
+            w2 = wk * wk
+            DR = c0 * (w2 * w2) - c2 * w2 + c4
+            DI = (c3 - c1 * w2) * wk
+            NR = n0 - n2 * w2
+            NI = n1 * wk
+            T = 1.0 / (DR * DR + DI * DI)
+            out[d, k] = complex((NR * DR + NI * DI) * T, (NI * DR - NR * DI) * T)
+
+
+@njit(types.void(_f8_2a, _f8_2a, _f8_1, _f8_2a), **_OPTS)
+def block_squared(num, det, w, out):
+    """out[d, k] = |num_d(i w_k) / det_d(i w_k)|^2."""
+    N, nf = num.shape[0], w.size
+    for d in range(N):
+        c0, c1, c2, c3, c4 = det[d, 0], det[d, 1], det[d, 2], det[d, 3], det[d, 4]
+        n2, n1, n0 = num[d, 0], num[d, 1], num[d, 2]
+        for k in range(nf):
+            wk = w[k]
+            w2 = wk * wk
+            DR = c0 * (w2 * w2) - c2 * w2 + c4
+            DI = (c3 - c1 * w2) * wk
+            NR = n0 - n2 * w2
+            NI = n1 * wk
+            out[d, k] = (NR * NR + NI * NI) / (DR * DR + DI * DI)
+
+
+@njit(
+    types.int64(_f8_2a, _f8_2a, _f8_1, types.int64[::1], types.int64[::1], types.float64[::1]),
+    **_OPTS,
+)
+def squared_peaks(num, det, w, row, k_idx, value):
+    """Grid maxima of |H|^2 (a point above its left and not below its right neighbour), design by design.
+
+    Fills ``row`` (design), ``k_idx`` (grid index) and ``value`` (|H|^2 there) in the order of
+    ``np.nonzero`` on the (N, nf) grid, and returns their number, or -1 when there are more than the
+    arrays hold (the caller then evaluates the grid).
+    """
+    N, nf, cap = num.shape[0], w.size, row.size
+    count = 0
+    for d in range(N):
+        c0, c1, c2, c3, c4 = det[d, 0], det[d, 1], det[d, 2], det[d, 3], det[d, 4]
+        n2, n1, n0 = num[d, 0], num[d, 1], num[d, 2]
+        prev = 0.0
+        cur = 0.0
+        for k in range(nf):
+            wk = w[k]
+            w2 = wk * wk
+            DR = c0 * (w2 * w2) - c2 * w2 + c4
+            DI = (c3 - c1 * w2) * wk
+            NR = n0 - n2 * w2
+            NI = n1 * wk
+            nxt = (NR * NR + NI * NI) / (DR * DR + DI * DI)
+            if k >= 2 and cur > prev and cur >= nxt:
+                if count >= cap:
+                    return -1
+                row[count] = d
+                k_idx[count] = k - 1
+                value[count] = cur
+                count += 1
+            prev = cur
+            cur = nxt
+    return count
+
+
+@njit(
+    types.void(
+        types.float64[:, :, :, :],
+        types.float64[:, :, :, :],
+        _f8_2a,
+        _f8_2a,
+        _f8_2a,
+        types.complex128[:, :, :, :],
+    ),
+    **_OPTS,
+)
+def pair_sum(A, B, P, Q, w, H):
+    """H[d, k] = sum_r (B_r (Q_r - w^2) + A_r w (P_r w) + i (A_r w (Q_r - w^2) - B_r P_r w)) / den_r.
+
+    A, B (N, npair, nout, nin); P, Q (N, npair); w (1 or N, nf); H (N, nf, nout, nin), overwritten.
+    """
+    N, npair, nout, nin = A.shape
+    nf = w.shape[1]
+    per_design = w.shape[0] > 1
+    for d in range(N):
+        wd = d if per_design else 0
+        for k in range(nf):
+            wk = w[wd, k]
+            ww = wk * wk
+            for o in range(nout):
+                for i in range(nin):
+                    H[d, k, o, i] = 0.0
+            for r in range(npair):
+                re = Q[d, r] - ww
+                im = P[d, r] * wk
+                den = 1.0 / (re * re + im * im)
+                g = re * den
+                h = im * den
+                gw = g * wk
+                hw = h * wk
+                for o in range(nout):
+                    for i in range(nin):
+                        ar, br = A[d, r, o, i], B[d, r, o, i]
+                        H[d, k, o, i] += complex(br * g + ar * hw, ar * gw - br * h)

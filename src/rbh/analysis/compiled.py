@@ -1,0 +1,91 @@
+"""Optional compiled (numba) kernels for the FRF sums, and when to use them (issue 12).
+
+The numpy kernels of :mod:`rbh.analysis.modal_expansion` and
+:mod:`rbh.analysis.batch` spend most of their time making and reading
+temporary arrays; the same arithmetic as one loop over the frequencies runs
+several times faster.  numba is an optional extra (``pip install rbh[fast]``):
+without it, or with ``RBH_COMPILED=0``, everything runs on the numpy path and
+gives the same answers (tests/test_compiled.py compares the two to 1e-12).
+
+numba is never imported by ``import rbh`` or a small one-design command: its
+import and the loading of the cached machine code cost a few tenths of a
+second, more than the numpy kernel needs for a few million points.
+:func:`kernels` hands out the compiled kernels only
+
+* when ``RBH_COMPILED=1`` (always, if numba is installed),
+* or when numba is already imported in this process (nothing left to pay),
+* or when the work (frequency points x pole rows x designs) reaches
+  :data:`THRESHOLD`.
+
+The kernels are compiled ahead of their first call (explicit signatures)
+with ``cache=True``: numba keeps the machine code beside this file, or in a
+user cache directory when the install location is read-only.  Should
+compiling or caching fail anyway, a warning says so once and the numpy path
+is used from then on.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+import warnings
+
+__all__ = ["THRESHOLD", "available", "kernels", "load_error"]
+
+#: Work (points x pole rows x designs) from which importing numba pays for itself in a process that has
+#: not imported it yet: ~0.3 s of import and cache loading against ~4e7 pole-points/s of the numpy kernels
+#: on the shared 2-core machine (docs/benchmarks.md, ## frf, ### compiled kernels).
+THRESHOLD = 10_000_000
+
+_STATE: dict = {}
+
+
+def available() -> bool:
+    """numba can be imported here and ``RBH_COMPILED`` is not ``0`` (numba itself is not imported)."""
+    if os.environ.get("RBH_COMPILED", "").strip() == "0":
+        return False
+    if "error" in _STATE:
+        return False
+    return "numba" in sys.modules or importlib.util.find_spec("numba") is not None
+
+
+def load_error() -> str | None:
+    """Why the compiled kernels could not be loaded in this process (None: they could, or were not tried)."""
+    return _STATE.get("error")
+
+
+def kernels(work: float):
+    """The compiled kernel module for ``work`` (points x pole rows x designs), or None for the numpy path.
+
+    Parameters
+    ----------
+    work : float
+        Size of the evaluation about to be made; below :data:`THRESHOLD` the
+        compiled kernels are used only where numba is already imported (or
+        ``RBH_COMPILED=1``).
+    """
+    mode = os.environ.get("RBH_COMPILED", "").strip()
+    if mode == "0":
+        return None
+    found = _STATE.get("module")
+    if found is not None:
+        return found
+    if "error" in _STATE:
+        return None
+    if mode != "1" and "numba" not in sys.modules and work < THRESHOLD:
+        return None
+    if importlib.util.find_spec("numba") is None:
+        return None
+    try:
+        from . import _numba_kernels as found
+    except Exception as exc:  # noqa: BLE001 - any failure to compile or cache: say so, use numpy
+        _STATE["error"] = f"{type(exc).__name__}: {exc}"
+        warnings.warn(
+            f"rbh: the compiled (numba) kernels could not be loaded ({_STATE['error']}); using the numpy kernels",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return None
+    _STATE["module"] = found
+    return found
