@@ -18,6 +18,7 @@ machine).  The ratios to the batched solve of the same run are the figures
 that carry over between machines.
 
     PYTHONPATH=src:bench python bench/frf.py
+    PYTHONPATH=src:bench python bench/frf.py --compiled   # numpy vs numba kernels (rbh.analysis.compiled)
 """
 
 from __future__ import annotations
@@ -175,5 +176,57 @@ def main(sizes=(2_000, 200_000)):
     return int(status)
 
 
+def compiled_main(sizes=(2_000, 20_000, 200_000)):
+    """The numpy and the compiled (numba) kernels of the same FRFs, alternating in one process, and the JIT cost."""
+    from compiled_timing import alternate, jit_costs, path
+
+    from rbh.analysis import compiled
+
+    system = rbh.load_machine("paper").system()
+    M, C, K = system.constant_matrices()
+    i_in, i_out = system.index("y_i"), system.index("y_o")
+    with path("1"):
+        with_numba = compiled.kernels(0)
+    if with_numba is None:
+        print(f"no compiled kernels here ({compiled.load_error() or 'numba not installed or RBH_COMPILED=0'})")
+        return 1
+    import numba
+
+    print(
+        f"FRF y_o / y_i; numpy {np.__version__}, numba {numba.__version__}; "
+        f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; load average {os.getloadavg()[0]:.1f} on "
+        f"{os.cpu_count()} cores; numba imported and kernels loaded before timing (warm process); best CPU time"
+    )
+    print(f"{'points':>8} {'what':<44} {'numpy pts/s':>12} {'numba pts/s':>12} {'numba/numpy':>11} {'vs batched':>10}")
+    status = 0
+    for npts in sizes:
+        w = 2 * np.pi * np.linspace(0, 200, npts)
+        repeat = 20 if npts <= 20_000 else 3
+        t_b, _, Hb = best(lambda: batched_solve(system, w, i_in, i_out), 3)
+        receptance(system, w, "y_i", "y_o")
+        exp = system.cache[("frf-expansion", (i_in,), (i_out,))]
+
+        def cold():
+            system.cache.clear()
+            return receptance(system, w, "y_i", "y_o")
+
+        for name, fn in (
+            ("kernel: ModalExpansion(omega) alone", lambda: exp(w)),
+            ("rbh receptance warm", lambda: receptance(system, w, "y_i", "y_o")),
+            ("rbh receptance cold cache", cold),
+        ):
+            t0, t1 = alternate(fn, repeat)
+            print(f"{npts:>8} {name:<44} {npts / t0:>12.3e} {npts / t1:>12.3e} {t0 / t1:>10.1f}x {t_b / t1:>9.1f}x")
+        H = receptance(system, w, "y_i", "y_o")[:, 0, 0]
+        err = float(np.max(np.abs(H - Hb) / np.abs(Hb)))
+        print(f"{npts:>8} compiled: max relative difference to the batched solve {err:.1e}")
+        status |= err > 1e-10
+    for what, t in jit_costs().items():
+        print(f"JIT: {what:<52} {t:7.2f} s wall")
+    return int(status)
+
+
 if __name__ == "__main__":
+    if "--compiled" in sys.argv[1:]:
+        sys.exit(compiled_main())
     sys.exit(main())

@@ -205,3 +205,17 @@ def test_a_command_missing_from_the_index_is_built_from_its_module(monkeypatch):
     parser = cli.build_parser(())
     assert "natural frequencies, damping ratios and mode shapes" in parser.format_help()
     assert parser.parse_args(["modal", "paper", "--json"]).func.__module__ == "rbh.commands.modal"
+
+
+# --- the optional compiled kernels (rbh.analysis.compiled): numba only where the work pays for its import ---
+
+
+@pytest.mark.parametrize("argv", [["-c", "import rbh"], ["--help"], ["frf", "paper", "--json"]])
+def test_numba_stays_out_of_start_up_and_a_one_design_command(argv, monkeypatch):
+    monkeypatch.delenv("RBH_COMPILED", raising=False)  # the automatic choice, as a user gets it
+    modules, run = _imported(*argv)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert not any(m.split(".")[0] in ("numba", "llvmlite") for m in modules)
+    if argv[0] == "frf":
+        # the check can fail: the FRF went through the module that would have loaded numba
+        assert "rbh.analysis.compiled" in modules

@@ -31,35 +31,62 @@ _f8_2c = types.float64[:, ::1]
 _f8_2a = types.float64[:, :]
 
 
+#: Frequencies per block of the modal sum: its scratch rows stay in the L1 cache.
+_BLOCK = 256
+
+
 @njit(types.void(_f8_1, _f8_1, _f8_1, _f8_1, _f8_1, _f8_2c, _f8_2c), **_OPTS)
 def modal_sum(w, p, q, alpha2, beta, G, out):
-    """out[k] = Z(w[k]) @ G: pair rows (A, B, wA, wB) / den and single-pole rows (1, w - beta) / den."""
+    """out[k] = Z(w[k]) @ G: pair rows (A, B, wA, wB) / den and single-pole rows (1, w - beta) / den.
+
+    A pair's rows of G hold b (A/den -> re), -b (B/den -> im), a (wA/den -> im) and a (wB/den -> re)
+    of each entry: the sum uses a and b alone.  The innermost loops run along a block of frequencies
+    (contiguous scratch rows), where LLVM vectorises the division.
+    """
     nf, npair, ns, nc = w.size, p.size, alpha2.size, G.shape[1]
+    nio = nc // 2
     o = 4 * npair
-    acc = np.empty(nc)
-    for k in range(nf):
-        wk = w[k]
-        w2 = wk * wk
-        for c in range(nc):
-            acc[c] = 0.0
+    X = np.empty(_BLOCK)
+    Y = np.empty(_BLOCK)
+    re = np.empty((nio, _BLOCK))
+    im = np.empty((nio, _BLOCK))
+    for a0 in range(0, nf, _BLOCK):
+        m = min(_BLOCK, nf - a0)
+        re[:, :m] = 0.0
+        im[:, :m] = 0.0
         for r in range(npair):
-            A = q[r] - w2
-            B = p[r] * wk
-            den = A * A + B * B
-            A = A / den
-            B = B / den
-            wA = A * wk
-            wB = B * wk
-            for c in range(nc):
-                acc[c] += A * G[r, c] + B * G[npair + r, c] + wA * G[2 * npair + r, c] + wB * G[3 * npair + r, c]
+            pr, qr = p[r], q[r]
+            for k in range(m):
+                wk = w[a0 + k]
+                A = qr - wk * wk
+                B = pr * wk
+                inv = 1.0 / (A * A + B * B)
+                X[k] = A * inv
+                Y[k] = B * inv
+            for e in range(nio):
+                b = G[r, 2 * e]
+                a = G[2 * npair + r, 2 * e + 1]
+                for k in range(m):
+                    wk = w[a0 + k]
+                    re[e, k] += b * X[k] + a * (wk * Y[k])
+                    im[e, k] += a * (wk * X[k]) - b * Y[k]
         for r in range(ns):
-            V = wk - beta[r]
-            S = 1.0 / (V * V + alpha2[r])
-            V = V * S
-            for c in range(nc):
-                acc[c] += S * G[o + r, c] + V * G[o + ns + r, c]
-        for c in range(nc):
-            out[k, c] = acc[c]
+            al2, be = alpha2[r], beta[r]
+            for k in range(m):
+                V = w[a0 + k] - be
+                S = 1.0 / (V * V + al2)
+                X[k] = S
+                Y[k] = V * S
+            for e in range(nio):
+                g0r, g0i = G[o + r, 2 * e], G[o + r, 2 * e + 1]
+                g1r, g1i = G[o + ns + r, 2 * e], G[o + ns + r, 2 * e + 1]
+                for k in range(m):
+                    re[e, k] += X[k] * g0r + Y[k] * g1r
+                    im[e, k] += X[k] * g0i + Y[k] * g1i
+        for k in range(m):
+            for e in range(nio):
+                out[a0 + k, 2 * e] = re[e, k]
+                out[a0 + k, 2 * e + 1] = im[e, k]
 
 
 @njit(types.void(_f8_2a, _f8_2a, _f8_1, types.complex128[:, :]), **_OPTS)

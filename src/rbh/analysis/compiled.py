@@ -8,8 +8,8 @@ without it, or with ``RBH_COMPILED=0``, everything runs on the numpy path and
 gives the same answers (tests/test_compiled.py compares the two to 1e-12).
 
 numba is never imported by ``import rbh`` or a small one-design command: its
-import and the loading of the cached machine code cost a few tenths of a
-second, more than the numpy kernel needs for a few million points.
+import and the loading of the cached machine code cost one to two
+seconds, more than the numpy kernel needs for ~1e8 points.
 :func:`kernels` hands out the compiled kernels only
 
 * when ``RBH_COMPILED=1`` (always, if numba is installed),
@@ -34,9 +34,10 @@ import warnings
 __all__ = ["THRESHOLD", "available", "kernels", "load_error"]
 
 #: Work (points x pole rows x designs) from which importing numba pays for itself in a process that has
-#: not imported it yet: ~0.3 s of import and cache loading against ~4e7 pole-points/s of the numpy kernels
-#: on the shared 2-core machine (docs/benchmarks.md, ## frf, ### compiled kernels).
-THRESHOLD = 10_000_000
+#: not imported it yet: ~2 s of import and cache loading on the loaded 2-core machine against a saving of
+#: ~2e-9 s per unit of work (a one-pair FRF of the paper model is 8 units per point; docs/benchmarks.md,
+#: ## frf, ### compiled kernels).
+THRESHOLD = 1_000_000_000
 
 _STATE: dict = {}
 
