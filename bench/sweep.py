@@ -75,7 +75,10 @@ def main(argv=None):
     ap.add_argument("--scaled", type=int, default=200_000, help="variants run for the 1e6 extrapolation")
     ap.add_argument("--million", action="store_true", help="run the 1e6-variant sweep itself (minutes)")
     ap.add_argument("--dask", action="store_true")
+    ap.add_argument("--compiled", action="store_true", help="only the numpy vs compiled (numba) kernel comparison")
     args = ap.parse_args(argv)
+    if args.compiled:
+        return compiled_main(args)
     N = args.variants
     load = os.getloadavg()[0]
     print(
@@ -203,6 +206,74 @@ def main(argv=None):
                 f"dask LocalCluster, {workers} worker(s): {nd} variants end to end in {t:.2f} s = "
                 f"{nd / t:.0f} variants/s (serial: {1 / t_e2e:.0f} variants/s)"
             )
+    return 0
+
+
+def compiled_main(args) -> int:
+    """The same sweep kernels on the numpy and on the compiled (numba) path, alternating in one process."""
+    from compiled_timing import alternate, path
+
+    from rbh.analysis import compiled
+
+    with path("1"):
+        if compiled.kernels(0) is None:
+            print(f"no compiled kernels here ({compiled.load_error() or 'numba not installed'})")
+            return 1
+    import numba
+
+    N = args.variants
+    print(
+        f"paper model, FRF y_o/y_i at {F_HZ.size} points; numpy {np.__version__}, numba {numba.__version__}; "
+        f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; load average {os.getloadavg()[0]:.1f} on "
+        f"{os.cpu_count()} cores; warm process (numba imported, kernels loaded); best CPU time"
+    )
+    base = rbh.load_machine("paper")
+    thick = np.linspace(1.5e-3, 4e-3, args.loop)
+    systems = [base.derive({"support.thickness": t}).system() for t in thick]
+    rbh.frf(systems[0], "y_i", "y_o", F_HZ)
+
+    def loop():
+        for s in systems:
+            fresh = rbh.System(s.masses, s.links, s.fixed, s.static_load, s.info)
+            rbh.modal(fresh)
+            rbh.frf(fresh, "y_i", "y_o", F_HZ).peaks()
+
+    t_loop = min(alternate(loop, 1, rounds=2)) / args.loop
+    M, C, K = stacked(N)
+    omega = 2 * np.pi * F_HZ
+    exact = batch.block_inverse(M, C, K, 1, 3)
+
+    def block_frf():
+        batch.modes(M, C, K)
+        return exact(omega)
+
+    def block_peaks():
+        batch.modes(M, C, K)
+        return batch.peaks(exact, F_HZ, None, 4, squared=exact.squared(omega))
+
+    vary = {"support.thickness": np.linspace(1.5e-3, 4e-3, args.end_to_end)}
+    rows = [
+        (f"kernel: modes alone, {N} variants", lambda: batch.modes(M, C, K), N),
+        (f"kernel: modes + 2000-point FRF (closed-form block), {N}", block_frf, N),
+        (f"kernel: modes + FRF peaks (closed-form |H|^2), {N}", block_peaks, N),
+        (f"kernel: modes + 2000-point FRF (pole pairs), {N}", lambda: kernel_modes_frf(M, C, K, peaks=False), N),
+        (
+            f"sweep() modes + peaks end to end, {args.end_to_end} variants",
+            lambda: sweep(base, vary, outputs=["modes", "peaks"], progress=False),
+            args.end_to_end,
+        ),
+        (
+            f"sweep() modes + frf end to end, {args.end_to_end} variants",
+            lambda: sweep(base, vary, outputs=["modes", "frf"], f_hz=F_HZ, progress=False),
+            args.end_to_end,
+        ),
+    ]
+    print(f"loop rbh.modal + rbh.frf + peaks (fresh system): {t_loop * 1e6:.1f} us/variant")
+    print(f"{'what':<62} {'numpy us/var':>12} {'numba us/var':>12} {'numba/numpy':>11} {'numba vs loop':>13}")
+    for what, fn, n in rows:
+        t0, t1 = alternate(fn, 1, rounds=2)
+        t0, t1 = t0 / n, t1 / n
+        print(f"{what:<62} {t0 * 1e6:>12.2f} {t1 * 1e6:>12.2f} {t0 / t1:>10.1f}x {t_loop / t1:>12.1f}x")
     return 0
 
 

@@ -244,3 +244,21 @@ def test_an_unwritable_numba_cache_still_gives_the_answer(tmp_path):
     assert out.returncode == 0 and "Traceback" not in out.stderr, out.stderr
     err, _loaded = out.stdout.split()
     assert float(err) < 1e-9
+
+
+def test_peaks_from_the_grid_maxima_match_the_numpy_peaks(monkeypatch):
+    M, C, K = _designs(undamped=2)
+    f_hz = np.linspace(0.37, 1500.0, 3001)
+    omega = 2 * np.pi * f_hz
+    b = batch.block_inverse(M, C, K, 1, 3)
+    grid = b.peak_input(omega)
+    assert isinstance(grid, batch.GridMaxima)
+    got = batch.peaks(b, f_hz, None, 3, squared=grid)
+    monkeypatch.setenv("RBH_COMPILED", "0")
+    plain = b.peak_input(omega)
+    assert isinstance(plain, np.ndarray) and plain.shape == (M.shape[0], f_hz.size)
+    ref = batch.peaks(b, f_hz, None, 3, squared=plain)
+    np.testing.assert_array_equal(got["n_peaks"], ref["n_peaks"])
+    assert np.all(got["n_peaks"] == 2)
+    np.testing.assert_allclose(got["f_hz"], ref["f_hz"], rtol=1e-12, equal_nan=True)
+    np.testing.assert_allclose(got["amplitude"], ref["amplitude"], rtol=1e-12, equal_nan=True)

@@ -29,6 +29,8 @@ Method (the same equations as the one-design analyses, eqs. 2-5):
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from ..errors import InputError
@@ -38,6 +40,7 @@ from ..system import coupled_groups
 __all__ = [
     "BlockInverse",
     "Expansion",
+    "GridMaxima",
     "block_inverse",
     "block_poles",
     "direct_receptance",
@@ -549,6 +552,19 @@ def _direct_per_design(M, C, K, omega, in_idx, out_idx) -> np.ndarray:
 MAG_ROWS = 16
 
 
+class GridMaxima(NamedTuple):
+    """The local maxima of |H|^2 on a grid (for :func:`peaks` ``squared=``), found without storing the grid.
+
+    ``row`` (design) and ``k_idx`` (grid index) in the order of ``np.nonzero`` on the (N, nf) grid,
+    ``value`` the |H|^2 there.
+    """
+
+    n_designs: int
+    row: np.ndarray
+    k_idx: np.ndarray
+    value: np.ndarray
+
+
 class BlockInverse:
     """H_out,in of N designs as the rational function adj(D)_oi / det D of the input's 1- or 2-DOF block.
 
@@ -643,6 +659,26 @@ class BlockInverse:
         """|H|^2 at ``omega`` (rad/s, (nf,)): (N, nf)."""
         return self._grid(omega, out, squared=True)
 
+    def peak_input(self, omega):
+        """What :func:`peaks` needs as ``squared`` for the peaks alone: |H|^2 on the grid (numpy path), or
+        its :class:`GridMaxima` by the compiled kernel (no (N, nf) array)."""
+        N, nf = self.num.shape[0], np.size(omega)
+        fast = compiled.kernels(2 * N * nf)
+        if fast is None or type(self) is not BlockInverse or nf < 3:
+            return self.squared(omega)
+        w = np.ascontiguousarray(omega, dtype=float)
+        num, det = self.num.astype(float, copy=False), self.det.astype(float, copy=False)
+        cap = 8 * N + 64
+        while True:
+            row, k_idx, value = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64), np.empty(cap)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                n = fast.squared_peaks(num, det, w, row, k_idx, value)
+            if n >= 0:
+                return GridMaxima(N, row[:n], k_idx[:n], value[:n])
+            if cap >= N * nf:  # cannot happen (at most one maximum per point): the grid, rather than a loop
+                return self.squared(omega)
+            cap = min(4 * cap, N * nf)
+
     def candidate(self, d_idx, o_idx=None, i_idx=None):
         """``w -> (H, dH/domega)`` at one frequency per entry of ``d_idx`` (designs), for :func:`peaks`."""
         n, c = self.num[d_idx], self.det[d_idx]
@@ -733,9 +769,10 @@ def peaks(
         Most steps of the bracketed search for the zero of d|H|^2/domega
         (regula falsi with the Illinois modification: superlinear, and the
         bracket of two grid steps is never left).
-    squared : ndarray (N, nf), optional
+    squared : ndarray (N, nf) or GridMaxima, optional
         Instead of ``H``: |H|^2 on the grid of one output/input pair (e.g.
-        :func:`receptance_squared`); the peaks are those of |H|.
+        :func:`receptance_squared`), or only its grid maxima
+        (:meth:`BlockInverse.peak_input`); the peaks are those of |H|.
 
     Returns
     -------
@@ -746,7 +783,11 @@ def peaks(
         neighbour; it is refined inside its two neighbours, and the grid
         value is kept if the refinement does not exceed it.
     """
-    if H is None:
+    grid = squared if isinstance(squared, GridMaxima) else None
+    if grid is not None:  # the maxima of |H|^2 found without the grid (compiled): their rows and values alone
+        N, nout, nin = grid.n_designs, 1, 1
+        row, k_idx = grid.row, grid.k_idx - 1
+    elif H is None:
         N, nf = squared.shape
         nout = nin = 1
         mag = squared  # |H|^2: the same maxima as |H|; square roots only where a peak is kept
@@ -754,12 +795,13 @@ def peaks(
         N, nf, nout, nin = H.shape
         # one row per (design, output, input), frequency contiguous: the comparisons and nonzero run on 2-D data
         mag = np.abs(H.transpose(0, 2, 3, 1)).reshape(N * nout * nin, nf)
-    interior = (mag[:, 1:-1] > mag[:, :-2]) & (mag[:, 1:-1] >= mag[:, 2:])  # (N nout nin, nf-2)
+    if grid is None:
+        interior = (mag[:, 1:-1] > mag[:, :-2]) & (mag[:, 1:-1] >= mag[:, 2:])  # (N nout nin, nf-2)
+        # one flat list of (design, grid index, pair) candidates, refined all together (flat indices: one pass
+        # over the few True entries instead of a 2-D nonzero and a row sum)
+        row, k_idx = np.divmod(np.flatnonzero(interior), nf - 2)
     f_out = np.full((N, nout, nin, max_peaks), np.nan)
     a_out = np.full((N, nout, nin, max_peaks), np.nan)
-    # one flat list of (design, grid index, pair) candidates, refined all together (flat indices: one pass over
-    # the few True entries instead of a 2-D nonzero and a row sum)
-    row, k_idx = np.divmod(np.flatnonzero(interior), nf - 2)
     count = np.bincount(row, minlength=N * nout * nin).reshape(N, nout, nin)
     d_idx, o_idx, i_idx = np.unravel_index(row, (N, nout, nin))
     k_idx = k_idx + 1
@@ -807,7 +849,10 @@ def peaks(
             if np.all(frozen):
                 break
         a_best = np.abs(h_dh(w_best)[0])
-        grid_a = mag[row[keep], k_idx] if H is not None else np.sqrt(mag[row[keep], k_idx])
+        if grid is not None:
+            grid_a = np.sqrt(grid.value[keep])
+        else:
+            grid_a = mag[row[keep], k_idx] if H is not None else np.sqrt(mag[row[keep], k_idx])
         better = a_best >= grid_a
         f_val = np.where(better, w_best / (2 * np.pi), f_hz[k_idx])
         a_val = np.where(better, a_best, grid_a)

@@ -94,7 +94,7 @@ def _kernel(p: SweepPlan, M, C, K, idx, out: dict) -> None:
                     if not full:
                         out["frf"][idx, j] = H[:, :, 0, 0]
                 elif want_peaks:
-                    squared = exact.squared(omega)
+                    squared = exact.peak_input(omega)  # |H|^2, or only its grid maxima (compiled)
                 ref = exact
             else:
                 ref = batch.expansion(M, C, K, [ii], [oi], cache=cache)
