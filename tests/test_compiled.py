@@ -262,3 +262,24 @@ def test_peaks_from_the_grid_maxima_match_the_numpy_peaks(monkeypatch):
     assert np.all(got["n_peaks"] == 2)
     np.testing.assert_allclose(got["f_hz"], ref["f_hz"], rtol=1e-12, equal_nan=True)
     np.testing.assert_allclose(got["amplitude"], ref["amplitude"], rtol=1e-12, equal_nan=True)
+
+
+@pytest.mark.parametrize("pair", [(1, 1), (1, 3)])
+def test_compiled_peak_refinement_matches_numpy_and_the_closed_form(pair, monkeypatch):
+    M, C, K = _designs(n=25, undamped=2)
+    f_hz = np.linspace(0.37, 1500.0, 1501)  # coarse: the refinement moves the peaks well off the grid
+    b = batch.block_inverse(M, C, K, *pair)
+    got = batch.peaks(b, f_hz, None, 3, squared=b.peak_input(2 * np.pi * f_hz))
+    monkeypatch.setenv("RBH_COMPILED", "0")
+    assert b.refine(np.array([0]), np.array([1.0]), np.array([2.0]), 60) is None
+    ref = batch.peaks(b, f_hz, None, 3, squared=b.peak_input(2 * np.pi * f_hz))
+    np.testing.assert_array_equal(got["n_peaks"], ref["n_peaks"])
+    np.testing.assert_allclose(got["f_hz"], ref["f_hz"], rtol=1e-12, equal_nan=True)
+    np.testing.assert_allclose(got["amplitude"], ref["amplitude"], rtol=1e-12, equal_nan=True)
+    # independent: |H| at the refined peak is a maximum of the closed form (a fine grid around it is not higher)
+    d, r = 5, 0
+    f0, a0 = got["f_hz"][d, 0, 0, r], got["amplitude"][d, 0, 0, r]
+    fine = 2 * np.pi * f0 * (1 + np.linspace(-1e-3, 1e-3, 2001))
+    direct = np.abs(batch.direct_receptance(M[d], C[d], K[d], fine, [pair[0]], [pair[1]])[0, :, 0, 0])
+    assert a0 >= direct.max() * (1 - 1e-12)
+    assert abs(a0 / direct.max() - 1) < 1e-9

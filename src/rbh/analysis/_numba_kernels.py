@@ -201,3 +201,66 @@ def pair_sum(A, B, P, Q, w, H):
                     for i in range(nin):
                         ar, br = A[d, r, o, i], B[d, r, o, i]
                         H[d, k, o, i] += complex(br * g + ar * hw, ar * gw - br * h)
+
+
+@njit(
+    types.void(
+        _f8_2a, _f8_2a, types.int64[::1], types.float64[::1], types.float64[::1], types.int64, _f8_1, _f8_1
+    ),
+    **_OPTS,
+)
+def block_refine(num, det, d_idx, lo, hi, iterations, w_out, a_out):
+    """The zero of d|H|^2/domega inside [lo, hi] of each candidate, H = num / det of design d_idx.
+
+    The bracketed regula falsi with the Illinois modification of :func:`rbh.analysis.batch.peaks`, one
+    candidate at a time (each stops when its own step is below 4 eps, as the numpy version freezes it):
+    w_out the refined frequency (rad/s), a_out |H| there.
+    """
+    eps4 = 4 * 2.220446049250313e-16
+    for j in range(d_idx.size):
+        d = d_idx[j]
+        n2, n1, n0 = num[d, 0], num[d, 1], num[d, 2]
+        c0, c1, c2, c3, c4 = det[d, 0], det[d, 1], det[d, 2], det[d, 3], det[d, 4]
+        a, b = lo[j], hi[j]
+        g = np.empty(2)
+        for e in range(2):
+            s = 1j * (a if e == 0 else b)
+            nv = (n2 * s + n1) * s + n0
+            dn = 2 * n2 * s + n1
+            dv = (((c0 * s + c1) * s + c2) * s + c3) * s + c4
+            dd = ((4 * c0 * s + 3 * c1) * s + 2 * c2) * s + c3
+            h = nv / dv
+            dh = 1j * (dn * dv - nv * dd) / (dv * dv)
+            g[e] = (h.conjugate() * dh).real
+        g_lo, g_hi = g[0], g[1]
+        w_best = 0.5 * (a + b)
+        side = 0
+        for _ in range(iterations):
+            x = b - g_hi * (b - a) / (g_hi - g_lo)
+            if not (np.isfinite(x) and x > a and x < b):
+                x = 0.5 * (a + b)
+            s = 1j * x
+            nv = (n2 * s + n1) * s + n0
+            dn = 2 * n2 * s + n1
+            dv = (((c0 * s + c1) * s + c2) * s + c3) * s + c4
+            dd = ((4 * c0 * s + 3 * c1) * s + 2 * c2) * s + c3
+            h = nv / dv
+            dh = 1j * (dn * dv - nv * dd) / (dv * dv)
+            gx = (h.conjugate() * dh).real
+            rising = gx > 0
+            if rising and side == 1:
+                g_hi = 0.5 * g_hi
+            if not rising and side == -1:
+                g_lo = 0.5 * g_lo
+            if rising:
+                a, g_lo = x, gx
+            else:
+                b, g_hi = x, gx
+            side = 1 if rising else -1
+            done = abs(x - w_best) <= eps4 * x or gx == 0
+            w_best = x
+            if done:
+                break
+        s = 1j * w_best
+        a_out[j] = abs(((n2 * s + n1) * s + n0) / ((((c0 * s + c1) * s + c2) * s + c3) * s + c4))
+        w_out[j] = w_best

@@ -679,6 +679,25 @@ class BlockInverse:
                 return self.squared(omega)
             cap = min(4 * cap, N * nf)
 
+    def refine(self, d_idx, lo, hi, iterations: int):
+        """(omega, |H|) of the peaks of :func:`peaks` refined by the compiled kernel, or None (numpy path)."""
+        fast = compiled.kernels(60 * np.size(d_idx))
+        if fast is None or type(self) is not BlockInverse:
+            return None
+        w_best, a_best = np.empty(np.size(d_idx)), np.empty(np.size(d_idx))
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            fast.block_refine(
+                self.num.astype(float, copy=False),
+                self.det.astype(float, copy=False),
+                np.ascontiguousarray(d_idx, dtype=np.int64),
+                np.ascontiguousarray(lo, dtype=float),
+                np.ascontiguousarray(hi, dtype=float),
+                int(iterations),
+                w_best,
+                a_best,
+            )
+        return w_best, a_best
+
     def candidate(self, d_idx, o_idx=None, i_idx=None):
         """``w -> (H, dH/domega)`` at one frequency per entry of ``d_idx`` (designs), for :func:`peaks`."""
         n, c = self.num[d_idx], self.det[d_idx]
@@ -818,7 +837,11 @@ def peaks(
     d_idx, k_idx, o_idx, i_idx, rank = (x[keep] for x in (d_idx, k_idx, o_idx, i_idx, rank))
     lo = 2 * np.pi * f_hz[k_idx - 1]
     hi = 2 * np.pi * f_hz[k_idx + 1]
-    if d_idx.size:
+    refined = getattr(exp, "refine", None)
+    refined = refined(d_idx, lo, hi, iterations) if refined is not None and d_idx.size else None
+    if refined is not None:  # the same search, compiled (the closed form of a 1- or 2-DOF block)
+        w_best, a_best = refined
+    elif d_idx.size:
         h_dh = exp.candidate(d_idx, o_idx, i_idx)
 
         def slope(w):
@@ -849,6 +872,7 @@ def peaks(
             if np.all(frozen):
                 break
         a_best = np.abs(h_dh(w_best)[0])
+    if d_idx.size:
         if grid is not None:
             grid_a = np.sqrt(grid.value[keep])
         else:
