@@ -249,13 +249,13 @@ def compiled_main(args) -> int:
 
     def block_peaks():
         batch.modes(M, C, K)
-        return batch.peaks(exact, F_HZ, None, 4, squared=exact.squared(omega))
+        return batch.peaks(exact, F_HZ, None, 4, squared=exact.peak_input(omega))
 
     vary = {"support.thickness": np.linspace(1.5e-3, 4e-3, args.end_to_end)}
     rows = [
         (f"kernel: modes alone, {N} variants", lambda: batch.modes(M, C, K), N),
         (f"kernel: modes + 2000-point FRF (closed-form block), {N}", block_frf, N),
-        (f"kernel: modes + FRF peaks (closed-form |H|^2), {N}", block_peaks, N),
+        (f"kernel: modes + FRF peaks (closed-form block), {N}", block_peaks, N),
         (f"kernel: modes + 2000-point FRF (pole pairs), {N}", lambda: kernel_modes_frf(M, C, K, peaks=False), N),
         (
             f"sweep() modes + peaks end to end, {args.end_to_end} variants",

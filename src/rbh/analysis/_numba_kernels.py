@@ -89,39 +89,52 @@ def modal_sum(w, p, q, alpha2, beta, G, out):
                 out[a0 + k, 2 * e + 1] = im[e, k]
 
 
+@njit(types.void(types.float64[:], _f8_1, _f8_1, _f8_1, _f8_1, _f8_1, _f8_1), **_OPTS)
+def _parts(c, w, DR, DI, NR, NI, T):
+    """Real and imaginary parts of det and num at s = i w into contiguous rows; T = 1 / |det|^2.
+
+    c = (n2, n1, n0, c0, c1, c2, c3, c4).  Contiguous rows: LLVM vectorises the loop and its division.
+    """
+    n2, n1, n0, c0, c1, c2, c3, c4 = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]
+    for k in range(w.size):
+        wk = w[k]
+        w2 = wk * wk
+        dr = c0 * (w2 * w2) - c2 * w2 + c4
+        di = (c3 - c1 * w2) * wk
+        DR[k] = dr
+        DI[k] = di
+        NR[k] = n0 - n2 * w2
+        NI[k] = n1 * wk
+        T[k] = dr * dr + di * di
+
+
 @njit(types.void(_f8_2a, _f8_2a, _f8_1, types.complex128[:, :]), **_OPTS)
 def block_grid(num, det, w, out):
     """out[d, k] = num_d(i w_k) / det_d(i w_k), num (N, 3) and det (N, 5) highest power first."""
     N, nf = num.shape[0], w.size
+    DR, DI, NR, NI, T = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
+    c = np.empty(8)
     for d in range(N):
-        c0, c1, c2, c3, c4 = det[d, 0], det[d, 1], det[d, 2], det[d, 3], det[d, 4]
-        n2, n1, n0 = num[d, 0], num[d, 1], num[d, 2]
+        c[:3] = num[d]
+        c[3:] = det[d]
+        _parts(c, w, DR, DI, NR, NI, T)
         for k in range(nf):
-            wk = w[k]
-            w2 = wk * wk
-            DR = c0 * (w2 * w2) - c2 * w2 + c4
-            DI = (c3 - c1 * w2) * wk
-            NR = n0 - n2 * w2
-            NI = n1 * wk
-            T = 1.0 / (DR * DR + DI * DI)
-            out[d, k] = complex((NR * DR + NI * DI) * T, (NI * DR - NR * DI) * T)
+            inv = 1.0 / T[k]
+            out[d, k] = complex((NR[k] * DR[k] + NI[k] * DI[k]) * inv, (NI[k] * DR[k] - NR[k] * DI[k]) * inv)
 
 
 @njit(types.void(_f8_2a, _f8_2a, _f8_1, _f8_2a), **_OPTS)
 def block_squared(num, det, w, out):
     """out[d, k] = |num_d(i w_k) / det_d(i w_k)|^2."""
     N, nf = num.shape[0], w.size
+    DR, DI, NR, NI, T = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
+    c = np.empty(8)
     for d in range(N):
-        c0, c1, c2, c3, c4 = det[d, 0], det[d, 1], det[d, 2], det[d, 3], det[d, 4]
-        n2, n1, n0 = num[d, 0], num[d, 1], num[d, 2]
+        c[:3] = num[d]
+        c[3:] = det[d]
+        _parts(c, w, DR, DI, NR, NI, T)
         for k in range(nf):
-            wk = w[k]
-            w2 = wk * wk
-            DR = c0 * (w2 * w2) - c2 * w2 + c4
-            DI = (c3 - c1 * w2) * wk
-            NR = n0 - n2 * w2
-            NI = n1 * wk
-            out[d, k] = (NR * NR + NI * NI) / (DR * DR + DI * DI)
+            out[d, k] = (NR[k] * NR[k] + NI[k] * NI[k]) / T[k]
 
 
 @njit(
@@ -136,29 +149,23 @@ def squared_peaks(num, det, w, row, k_idx, value):
     arrays hold (the caller then evaluates the grid).
     """
     N, nf, cap = num.shape[0], w.size, row.size
+    DR, DI, NR, NI, T = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
+    c = np.empty(8)
     count = 0
     for d in range(N):
-        c0, c1, c2, c3, c4 = det[d, 0], det[d, 1], det[d, 2], det[d, 3], det[d, 4]
-        n2, n1, n0 = num[d, 0], num[d, 1], num[d, 2]
-        prev = 0.0
-        cur = 0.0
+        c[:3] = num[d]
+        c[3:] = det[d]
+        _parts(c, w, DR, DI, NR, NI, T)
         for k in range(nf):
-            wk = w[k]
-            w2 = wk * wk
-            DR = c0 * (w2 * w2) - c2 * w2 + c4
-            DI = (c3 - c1 * w2) * wk
-            NR = n0 - n2 * w2
-            NI = n1 * wk
-            nxt = (NR * NR + NI * NI) / (DR * DR + DI * DI)
-            if k >= 2 and cur > prev and cur >= nxt:
+            T[k] = (NR[k] * NR[k] + NI[k] * NI[k]) / T[k]
+        for k in range(1, nf - 1):
+            if T[k] > T[k - 1] and T[k] >= T[k + 1]:
                 if count >= cap:
                     return -1
                 row[count] = d
-                k_idx[count] = k - 1
-                value[count] = cur
+                k_idx[count] = k
+                value[count] = T[k]
                 count += 1
-            prev = cur
-            cur = nxt
     return count
 
 
