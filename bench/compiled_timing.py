@@ -53,9 +53,10 @@ def jit_costs() -> dict:
         return time.perf_counter() - t0
 
     base = run("pass", {})
+    rbh_base = run("import rbh.analysis.batch", {})  # rbh.analysis itself (numpy, scipy): paid on both paths
     out = {"python start-up": base, "import numba": run("import numba", {}) - base}
     with tempfile.TemporaryDirectory() as cache:
-        code = "import rbh.analysis._numba_kernels"
-        out["import numba + compile the kernels (empty cache)"] = run(code, {"NUMBA_CACHE_DIR": cache}) - base
-        out["import numba + load the cached kernels"] = run(code, {"NUMBA_CACHE_DIR": cache}) - base
+        code = "import rbh.analysis.batch, rbh.analysis._numba_kernels"
+        out["import numba + compile the kernels (empty cache)"] = run(code, {"NUMBA_CACHE_DIR": cache}) - rbh_base
+        out["import numba + load the cached kernels"] = run(code, {"NUMBA_CACHE_DIR": cache}) - rbh_base
     return out

@@ -202,7 +202,7 @@ def compiled_main(sizes=(2_000, 20_000, 200_000)):
     for npts in sizes:
         w = 2 * np.pi * np.linspace(0, 200, npts)
         repeat = 20 if npts <= 20_000 else 3
-        t_b, _, Hb = best(lambda: batched_solve(system, w, i_in, i_out), 3)
+        _, t_b, Hb = best(lambda: batched_solve(system, w, i_in, i_out), 3)  # CPU time, as the others
         receptance(system, w, "y_i", "y_o")
         exp = system.cache[("frf-expansion", (i_in,), (i_out,))]
 
