@@ -11,6 +11,7 @@ import os
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -283,3 +284,41 @@ def test_compiled_peak_refinement_matches_numpy_and_the_closed_form(pair, monkey
     direct = np.abs(batch.direct_receptance(M[d], C[d], K[d], fine, [pair[0]], [pair[1]])[0, :, 0, 0])
     assert a0 >= direct.max() * (1 - 1e-12)
     assert abs(a0 / direct.max() - 1) < 1e-9
+
+
+def test_a_read_only_install_without_a_user_cache_gives_the_numpy_path(tmp_path):
+    """The package on a read-only file system and HOME read-only too: numba cannot cache; no crash, a warning."""
+    import shutil
+
+    import rbh
+
+    src, mnt = tmp_path / "src", tmp_path / "ro"
+    shutil.copytree(Path(rbh.__file__).parent, src / "rbh", ignore=shutil.ignore_patterns("__pycache__"))
+    mnt.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "--bind", str(src), str(mnt)], capture_output=True).returncode:
+        pytest.skip("needs a read-only bind mount (root)")
+    try:
+        if subprocess.run(["mount", "-o", "remount,ro,bind", str(mnt)], capture_output=True).returncode:
+            pytest.skip("cannot remount read-only here")
+        code = (
+            "import numpy as np\n"
+            "from rbh.analysis import compiled, modal_expansion\n"
+            "M = np.diag([140.0, 115.0]); K = np.array([[1e8, -1e8], [-1e8, 1.5e8]]); C = K * 1e-4\n"
+            "exp = modal_expansion.ModalExpansion(M, C, K, [[0, 1]], [1], [0, 1])\n"
+            "w = np.linspace(1.0, 6000.0, 777)\n"
+            "H = exp(w)\n"
+            "D = K[None] + 1j * w[:, None, None] * C - w[:, None, None] ** 2 * M\n"
+            "X = np.linalg.solve(D, np.broadcast_to(np.eye(2)[:, [1]], (w.size, 2, 1)))\n"
+            "print(float(np.max(np.abs(H - X)) / np.max(np.abs(X))), compiled.load_error() is None)\n"
+        )
+        env = dict(os.environ, RBH_COMPILED="1", HOME=str(mnt), PYTHONPATH=str(mnt), PYTHONDONTWRITEBYTECODE="1")
+        env.pop("NUMBA_CACHE_DIR", None)
+        env.pop("XDG_CACHE_HOME", None)
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    finally:
+        subprocess.run(["umount", str(mnt)], capture_output=True)
+    assert out.returncode == 0 and "Traceback" not in out.stderr, out.stderr
+    err, loaded = out.stdout.split()
+    assert float(err) < 1e-9
+    if loaded == "False":  # the numpy path, said once
+        assert "using the numpy kernels" in out.stderr
