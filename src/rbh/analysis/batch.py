@@ -25,6 +25,10 @@ Method (the same equations as the one-design analyses, eqs. 2-5):
 * peaks: local maxima of |H| on the grid, refined by a bracketed regula falsi
   on d|H|^2/domega evaluated analytically (closed form, or poles and residues);
 * static: a batched solve of K(0) q = f.
+
+With numba installed (``rbh[fast]``) the closed-form H and |H|^2, the pole-pair
+sum, the grid maxima and the peak refinement of large batches run as compiled
+loops (:mod:`rbh.analysis.compiled`; the same answers to round-off).
 """
 
 from __future__ import annotations

@@ -27,7 +27,9 @@ All terms become rows of one real array Z(omega) (A/den, B/den, omega A/den,
 omega B/den per pair; 1/den and (omega - Im lambda)/den per other pole), and
 the real and imaginary parts of every requested FRF entry are one matrix
 product Z^T G with a constant coefficient matrix G: a handful of array
-operations per frequency block, whatever the number of entries.
+operations per frequency block, whatever the number of entries.  With numba
+installed, large grids run the same sum as one compiled loop
+(:mod:`rbh.analysis.compiled`).
 """
 
 from __future__ import annotations
