@@ -269,3 +269,15 @@ def test_a_plot_asked_for_imports_matplotlib(tmp_path):
     assert run.returncode == 0, run.stderr[-2000:]
     assert "matplotlib" in {m.split(".")[0] for m in modules}
     assert (tmp_path / "modes.png").stat().st_size > 0
+# --- the optional compiled kernels (rbh.analysis.compiled): numba only where the work pays for its import ---
+
+
+@pytest.mark.parametrize("argv", [["-c", "import rbh"], ["--help"], ["frf", "paper", "--json"]])
+def test_numba_stays_out_of_start_up_and_a_one_design_command(argv, monkeypatch):
+    monkeypatch.delenv("RBH_COMPILED", raising=False)  # the automatic choice, as a user gets it
+    modules, run = _imported(*argv)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert not any(m.split(".")[0] in ("numba", "llvmlite") for m in modules)
+    if argv[0] == "frf":
+        # the check can fail: the FRF went through the module that would have loaded numba
+        assert "rbh.analysis.compiled" in modules

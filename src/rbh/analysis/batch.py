@@ -25,18 +25,26 @@ Method (the same equations as the one-design analyses, eqs. 2-5):
 * peaks: local maxima of |H| on the grid, refined by a bracketed regula falsi
   on d|H|^2/domega evaluated analytically (closed form, or poles and residues);
 * static: a batched solve of K(0) q = f.
+
+With numba installed (``rbh[fast]``) the closed-form H and |H|^2, the pole-pair
+sum, the grid maxima and the peak refinement of large batches run as compiled
+loops (:mod:`rbh.analysis.compiled`; the same answers to round-off).
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from ..errors import InputError
+from . import compiled
 from ..system import coupled_groups
 
 __all__ = [
     "BlockInverse",
     "Expansion",
+    "GridMaxima",
     "block_inverse",
     "block_poles",
     "direct_receptance",
@@ -335,7 +343,15 @@ class Expansion:
         H = np.zeros((N, nf, nout, nin), dtype=complex)
         rows = max(1, int(max_bytes // (8 * nf * 8 + 1)))
         paired = self._pairs() if designs is None else None
-        for a in range(0, N, rows):
+        fast = compiled.kernels(N * nf * npole * nout * nin) if paired is not None else None
+        if fast is not None and np.all(paired[0]):
+            # every design in real pole pairs: one compiled loop over designs and points
+            w = omega if omega.ndim == 2 else omega[None, :]
+            fast.pair_sum(*(np.asarray(x, dtype=float) for x in paired[1:]), w, H)
+            N_done = N  # the designs without a trustworthy expansion are solved directly below
+        else:
+            N_done = 0
+        for a in range(N_done, N, rows):
             b = min(N, a + rows)
             w = omega[a:b] if omega.ndim == 2 else omega[None, :]  # (nb|1, nf)
             if paired is not None and np.all(paired[0][a:b]):
@@ -540,6 +556,19 @@ def _direct_per_design(M, C, K, omega, in_idx, out_idx) -> np.ndarray:
 MAG_ROWS = 16
 
 
+class GridMaxima(NamedTuple):
+    """The local maxima of |H|^2 on a grid (for :func:`peaks` ``squared=``), found without storing the grid.
+
+    ``row`` (design) and ``k_idx`` (grid index) in the order of ``np.nonzero`` on the (N, nf) grid,
+    ``value`` the |H|^2 there.
+    """
+
+    n_designs: int
+    row: np.ndarray
+    k_idx: np.ndarray
+    value: np.ndarray
+
+
 class BlockInverse:
     """H_out,in of N designs as the rational function adj(D)_oi / det D of the input's 1- or 2-DOF block.
 
@@ -573,6 +602,12 @@ class BlockInverse:
         w4 = w2 * w2
         if out is None:
             out = np.empty((N, nf), dtype=float if squared else complex)
+        fast = compiled.kernels(2 * N * nf)  # a quartic: the work of two pole pairs per point
+        if fast is not None:
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                kernel = fast.block_squared if squared else fast.block_grid
+                kernel(self.num.astype(float, copy=False), self.det.astype(float, copy=False), w[0].copy(), out)
+            return out
         # scratch rows reused for every block: temporaries of this size would each be a fresh mmap
         dr, di, nr, ni, t, u = (np.empty((MAG_ROWS, nf)) for _ in range(6))
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -627,6 +662,45 @@ class BlockInverse:
     def squared(self, omega, out=None) -> np.ndarray:
         """|H|^2 at ``omega`` (rad/s, (nf,)): (N, nf)."""
         return self._grid(omega, out, squared=True)
+
+    def peak_input(self, omega):
+        """What :func:`peaks` needs as ``squared`` for the peaks alone: |H|^2 on the grid (numpy path), or
+        its :class:`GridMaxima` by the compiled kernel (no (N, nf) array)."""
+        N, nf = self.num.shape[0], np.size(omega)
+        fast = compiled.kernels(2 * N * nf)
+        if fast is None or type(self) is not BlockInverse or nf < 3:
+            return self.squared(omega)
+        w = np.ascontiguousarray(omega, dtype=float)
+        num, det = self.num.astype(float, copy=False), self.det.astype(float, copy=False)
+        cap = 8 * N + 64
+        while True:
+            row, k_idx, value = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64), np.empty(cap)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                n = fast.squared_peaks(num, det, w, row, k_idx, value)
+            if n >= 0:
+                return GridMaxima(N, row[:n], k_idx[:n], value[:n])
+            if cap >= N * nf:  # cannot happen (at most one maximum per point): the grid, rather than a loop
+                return self.squared(omega)
+            cap = min(4 * cap, N * nf)
+
+    def refine(self, d_idx, lo, hi, iterations: int):
+        """(omega, |H|) of the peaks of :func:`peaks` refined by the compiled kernel, or None (numpy path)."""
+        fast = compiled.kernels(60 * np.size(d_idx))
+        if fast is None or type(self) is not BlockInverse:
+            return None
+        w_best, a_best = np.empty(np.size(d_idx)), np.empty(np.size(d_idx))
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            fast.block_refine(
+                self.num.astype(float, copy=False),
+                self.det.astype(float, copy=False),
+                np.ascontiguousarray(d_idx, dtype=np.int64),
+                np.ascontiguousarray(lo, dtype=float),
+                np.ascontiguousarray(hi, dtype=float),
+                int(iterations),
+                w_best,
+                a_best,
+            )
+        return w_best, a_best
 
     def candidate(self, d_idx, o_idx=None, i_idx=None):
         """``w -> (H, dH/domega)`` at one frequency per entry of ``d_idx`` (designs), for :func:`peaks`."""
@@ -718,9 +792,10 @@ def peaks(
         Most steps of the bracketed search for the zero of d|H|^2/domega
         (regula falsi with the Illinois modification: superlinear, and the
         bracket of two grid steps is never left).
-    squared : ndarray (N, nf), optional
+    squared : ndarray (N, nf) or GridMaxima, optional
         Instead of ``H``: |H|^2 on the grid of one output/input pair (e.g.
-        :func:`receptance_squared`); the peaks are those of |H|.
+        :func:`receptance_squared`), or only its grid maxima
+        (:meth:`BlockInverse.peak_input`); the peaks are those of |H|.
 
     Returns
     -------
@@ -731,7 +806,11 @@ def peaks(
         neighbour; it is refined inside its two neighbours, and the grid
         value is kept if the refinement does not exceed it.
     """
-    if H is None:
+    grid = squared if isinstance(squared, GridMaxima) else None
+    if grid is not None:  # the maxima of |H|^2 found without the grid (compiled): their rows and values alone
+        N, nout, nin = grid.n_designs, 1, 1
+        row, k_idx = grid.row, grid.k_idx - 1
+    elif H is None:
         N, nf = squared.shape
         nout = nin = 1
         mag = squared  # |H|^2: the same maxima as |H|; square roots only where a peak is kept
@@ -739,12 +818,13 @@ def peaks(
         N, nf, nout, nin = H.shape
         # one row per (design, output, input), frequency contiguous: the comparisons and nonzero run on 2-D data
         mag = np.abs(H.transpose(0, 2, 3, 1)).reshape(N * nout * nin, nf)
-    interior = (mag[:, 1:-1] > mag[:, :-2]) & (mag[:, 1:-1] >= mag[:, 2:])  # (N nout nin, nf-2)
+    if grid is None:
+        interior = (mag[:, 1:-1] > mag[:, :-2]) & (mag[:, 1:-1] >= mag[:, 2:])  # (N nout nin, nf-2)
+        # one flat list of (design, grid index, pair) candidates, refined all together (flat indices: one pass
+        # over the few True entries instead of a 2-D nonzero and a row sum)
+        row, k_idx = np.divmod(np.flatnonzero(interior), nf - 2)
     f_out = np.full((N, nout, nin, max_peaks), np.nan)
     a_out = np.full((N, nout, nin, max_peaks), np.nan)
-    # one flat list of (design, grid index, pair) candidates, refined all together (flat indices: one pass over
-    # the few True entries instead of a 2-D nonzero and a row sum)
-    row, k_idx = np.divmod(np.flatnonzero(interior), nf - 2)
     count = np.bincount(row, minlength=N * nout * nin).reshape(N, nout, nin)
     d_idx, o_idx, i_idx = np.unravel_index(row, (N, nout, nin))
     k_idx = k_idx + 1
@@ -761,7 +841,11 @@ def peaks(
     d_idx, k_idx, o_idx, i_idx, rank = (x[keep] for x in (d_idx, k_idx, o_idx, i_idx, rank))
     lo = 2 * np.pi * f_hz[k_idx - 1]
     hi = 2 * np.pi * f_hz[k_idx + 1]
-    if d_idx.size:
+    refined = getattr(exp, "refine", None)
+    refined = refined(d_idx, lo, hi, iterations) if refined is not None and d_idx.size else None
+    if refined is not None:  # the same search, compiled (the closed form of a 1- or 2-DOF block)
+        w_best, a_best = refined
+    elif d_idx.size:
         h_dh = exp.candidate(d_idx, o_idx, i_idx)
 
         def slope(w):
@@ -792,7 +876,11 @@ def peaks(
             if np.all(frozen):
                 break
         a_best = np.abs(h_dh(w_best)[0])
-        grid_a = mag[row[keep], k_idx] if H is not None else np.sqrt(mag[row[keep], k_idx])
+    if d_idx.size:
+        if grid is not None:
+            grid_a = np.sqrt(grid.value[keep])
+        else:
+            grid_a = mag[row[keep], k_idx] if H is not None else np.sqrt(mag[row[keep], k_idx])
         better = a_best >= grid_a
         f_val = np.where(better, w_best / (2 * np.pi), f_hz[k_idx])
         a_val = np.where(better, a_best, grid_a)
