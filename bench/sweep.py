@@ -138,8 +138,10 @@ def main(argv=None):
     t_modes, t_frf, t_peaks = t_modes / N, t_frf / N, t_peaks / N
 
     def modes_by_eig():  # the previous kernel: numpy.linalg.eig of each block's 4x4 state matrix
-        lam = [np.linalg.eig(batch.state_matrices(*(X[np.ix_(range(N), b, b)] for X in (M, C, K))))[0]
-               for b in batch.blocks(M, C, K)]
+        lam = [
+            np.linalg.eig(batch.state_matrices(*(X[np.ix_(range(N), b, b)] for X in (M, C, K))))[0]
+            for b in batch.blocks(M, C, K)
+        ]
         return batch._modes_from(np.concatenate(lam, axis=1), M.shape[1])
 
     t_eig = best_of(modes_by_eig, 3)[0] / N
@@ -189,7 +191,8 @@ def main(argv=None):
     scale = 1e6 / n_big
     print(
         f"1e6 x peaks of a 2000-point FRF, sweep() end to end on one core: {n_big} variants in {t_big:.1f} s "
-        f"({t_big / n_big * 1e6:.1f} us/variant)" + ("" if args.million else f" -> {t_big * scale / 60:.1f} min for 1e6")
+        f"({t_big / n_big * 1e6:.1f} us/variant)"
+        + ("" if args.million else f" -> {t_big * scale / 60:.1f} min for 1e6")
         + f"; peak RSS {rss:.2f} GiB (before {rss0 / 2**20:.2f} GiB)"
     )
     if args.dask:

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from rbh.analysis import batch, compiled, modal_expansion
+from rbh.errors import NumericalWarning
 
 numba = pytest.importorskip("numba")  # the optional extra: without it there is nothing compiled to compare
 
@@ -209,7 +210,7 @@ def test_a_failing_compile_gives_the_numpy_path_with_a_warning(monkeypatch):
 
     saved = pkg.__dict__.pop("_numba_kernels", None)
     try:
-        with pytest.warns(RuntimeWarning, match="numpy kernels"):
+        with pytest.warns(NumericalWarning, match="numpy kernels"):
             assert compiled.kernels(1e12) is None
         assert compiled.load_error() and compiled.kernels(1e12) is None  # said once, then numpy
         M, C, K = _model("viscous")

@@ -269,6 +269,8 @@ def test_a_plot_asked_for_imports_matplotlib(tmp_path):
     assert run.returncode == 0, run.stderr[-2000:]
     assert "matplotlib" in {m.split(".")[0] for m in modules}
     assert (tmp_path / "modes.png").stat().st_size > 0
+
+
 # --- the optional compiled kernels (rbh.analysis.compiled): numba only where the work pays for its import ---
 
 

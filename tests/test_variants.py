@@ -85,7 +85,14 @@ _RIGID["support"] = {"type": "rigid"}
 CASES += [(_RIGID, "masses.m_i", [90.0, 200.0]), (_RIGID, "bearing.k", [5e7, 2e8]), (_RIGID, "bearing.c", [10.0, 9e3])]
 
 
-@pytest.mark.parametrize("raw,key,values", CASES, ids=[f"{c[0]['support'].get('type')}-{c[0]['support'].get('damping', '')}-{c[0]['support'].get('omega_n', '')}:{c[1]}" for c in CASES])
+@pytest.mark.parametrize(
+    "raw,key,values",
+    CASES,
+    ids=[
+        f"{c[0]['support'].get('type')}-{c[0]['support'].get('damping', '')}-{c[0]['support'].get('omega_n', '')}:{c[1]}"
+        for c in CASES
+    ],
+)
 def test_every_vectorised_field_matches_the_one_design_build(raw, key, values):
     b = _builder(raw, [key])
     M, C, K = b.matrices({key: np.array(values)}, lambda j: [(key, values[j])])
@@ -172,7 +179,9 @@ def test_a_sweep_with_a_bad_value_names_the_field():
 
 def test_implausible_values_warn_once_with_a_count():
     with pytest.warns(rbh.errors.RbhWarning, match=r"3 warnings like this one in 5 designs: implausible value"):
-        sweep("paper", {"support.thickness": np.array([1e-5, 2e-5, 3e-5, 2e-3, 3e-3])}, outputs=["modes"], progress=False)
+        sweep(
+            "paper", {"support.thickness": np.array([1e-5, 2e-5, 3e-5, 2e-3, 3e-3])}, outputs=["modes"], progress=False
+        )
 
 
 @pytest.mark.parametrize(
@@ -320,8 +329,9 @@ def test_chunks_are_bounded_by_memory(monkeypatch):
 def test_undamped_peaks_are_the_grid_values():
     f = np.linspace(0.0, 200.0, 2001)
     ov = {"bearing.c": 0, "support.eta": 0}
-    ds = sweep("paper", {"support.thickness": np.array([2e-3, 3e-3])}, outputs=["peaks"], f_hz=f, overrides=ov,
-               progress=False)
+    ds = sweep(
+        "paper", {"support.thickness": np.array([2e-3, 3e-3])}, outputs=["peaks"], f_hz=f, overrides=ov, progress=False
+    )
     for d, t in enumerate((2e-3, 3e-3)):
         system = rbh.load_machine("paper", {**ov, "support.thickness": t}).system()
         H = np.abs(batch.direct_receptance(*(a[None] for a in system.constant_matrices()), 2 * np.pi * f, [1], [3]))

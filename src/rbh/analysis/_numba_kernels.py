@@ -211,9 +211,7 @@ def pair_sum(A, B, P, Q, w, H):
 
 
 @njit(
-    types.void(
-        _f8_2a, _f8_2a, types.int64[::1], types.float64[::1], types.float64[::1], types.int64, _f8_1, _f8_1
-    ),
+    types.void(_f8_2a, _f8_2a, types.int64[::1], types.float64[::1], types.float64[::1], types.int64, _f8_1, _f8_1),
     **_OPTS,
 )
 def block_refine(num, det, d_idx, lo, hi, iterations, w_out, a_out):

@@ -31,6 +31,8 @@ import os
 import sys
 import warnings
 
+from ..errors import NumericalWarning
+
 __all__ = ["THRESHOLD", "available", "kernels", "load_error"]
 
 #: Work (points x pole rows x designs) from which importing numba pays for itself in a process that has
@@ -83,8 +85,8 @@ def kernels(work: float):
     except Exception as exc:  # noqa: BLE001 - any failure to compile or cache: say so, use numpy
         _STATE["error"] = f"{type(exc).__name__}: {exc}"
         warnings.warn(
-            f"rbh: the compiled (numba) kernels could not be loaded ({_STATE['error']}); using the numpy kernels",
-            RuntimeWarning,
+            f"the compiled (numba) kernels could not be loaded ({_STATE['error']}); using the numpy kernels",
+            NumericalWarning,
             stacklevel=2,
         )
         return None

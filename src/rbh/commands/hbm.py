@@ -4,7 +4,14 @@ from __future__ import annotations
 
 from ..errors import InputError
 from ..units import parse_quantity
-from .common import add_config_arguments, add_deprecated_option, add_output_arguments, emit, machine_from_args, output_paths
+from .common import (
+    add_config_arguments,
+    add_deprecated_option,
+    add_output_arguments,
+    emit,
+    machine_from_args,
+    output_paths,
+)
 
 
 def add_parser(sub):

@@ -12,6 +12,7 @@ from .plan import SweepPlan
 
 __all__ = ["to_dataset", "write_dataset"]
 
+
 def to_dataset(p: SweepPlan, arrays: Mapping[str, np.ndarray]):
     """Wrap chunk arrays (design axis first) as an :class:`xarray.Dataset` with named dims and units."""
     import xarray as xr

@@ -23,6 +23,7 @@ MAX_FRF_BYTES = 2 * 2**30
 #: Largest result (modes, peaks, static; bytes) :func:`sweep` will hold in memory.
 MAX_RESULT_BYTES = 8 * 2**30
 
+
 @dataclass(frozen=True)
 class Description:
     """The plain machine description shipped to workers: a raw config dict, its source and directory."""

@@ -154,4 +154,3 @@ def unit_of_existing(raw, key) -> str:
         except InputError:
             return ""
     return ""
-

@@ -220,7 +220,9 @@ class ArrayBuilder:
             from ..support.shear_pad import stiffness_array
 
             eta = vals.get("support.eta", float(support.material.eta))
-            k0 = stiffness_array(get("support.E"), get("support.nu"), eta, get("support.thickness"), get("support.area"))
+            k0 = stiffness_array(
+                get("support.E"), get("support.nu"), eta, get("support.thickness"), get("support.area")
+            )
             k0 = np.broadcast_to(k0, (N, 2))
             c = viscous_damping_array(k0, support.damping_law, support.omega_n, m_i, m_o)
             blocks["support"] = (_diag(k0.real), _diag(c))
@@ -336,7 +338,11 @@ class ArrayBuilder:
             name = key.rsplit(".", 1)[-1]
             rule = PLAUSIBLE.get((name, dims.get(name, "")))
             if rule is not None and (key.startswith("support.") or key.startswith("masses.")):
-                if key.startswith("support.") and _kinds(self.machine).get("support") == "explicit" and name != "thickness":
+                if (
+                    key.startswith("support.")
+                    and _kinds(self.machine).get("support") == "explicit"
+                    and name != "thickness"
+                ):
                     continue
                 masks.append(~((rule[0] <= v) & (v <= rule[1])))
             if key == "support.nu":
@@ -361,8 +367,6 @@ class ArrayBuilder:
                 if count > 1:
                     text = f"{count} warnings like this one in {N} designs: {text}"
                 warnings.warn(text, w.category, stacklevel=3)
-
-
 
 
 def _kinds(machine) -> dict[str, str | None]:
@@ -442,4 +446,3 @@ def design_values(plan, start: int, stop: int) -> dict[str, np.ndarray]:
         sub = np.unravel_index(idx, plan.shape)
         return {k: np.asarray(c, dtype=float)[s] for k, c, s in zip(plan.keys, plan.coords, sub)}
     return {k: np.asarray(c, dtype=float)[idx] for k, c in zip(plan.keys, plan.coords)}
-
