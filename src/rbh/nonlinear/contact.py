@@ -73,6 +73,13 @@ def _stacked_nodes(m: int, n: float):
     return np.concatenate([x, xk]), np.concatenate([gx, gk]), m
 
 
+@lru_cache(maxsize=64)
+def _force_nodes(m: int, n: float):
+    """The force node set of :func:`_averaging_nodes`: nodes, weights and 1 / (1 - x^2)."""
+    x, w, gx = _averaging_nodes(m, n)[:3]
+    return x, w, gx
+
+
 def _power_pair(g, gk, n: float):
     """(g^n, gk^(n - 1)); square roots for balls (much cheaper than a power)."""
     if n == 1.5:
@@ -225,7 +232,7 @@ class HertzContact:
         """f(r) (N) and f'(r) (N/m) of the cage-averaged bearing."""
         n, c = self.exponent, self.radial_clearance
         A = self._average_constant()
-        x, w, gx, xk, wk, gk_ = _averaging_nodes(nodes, n)
+        w, wk = _averaging_nodes(nodes, n)[1], _averaging_nodes(nodes, n)[4]
         # elements partly in contact: |phi| < phi_0 < pi (r = c = 0: the half circle phi_0 = pi / 2)
         part = (r > c) | ((r == 0) & (c == 0))
         if c < 0:
@@ -236,14 +243,12 @@ class HertzContact:
         phi0 = np.where(part, np.arccos(np.clip(ratio, -1.0, 1.0)), 0.0)
         rp = r[..., None]
         # (r cos phi - c) / (1 - x^2) is analytic on [-1, 1]; outside the load zone phi0 = 0 and the clamp keeps
-        # the (zero-weighted) power real
-        phi = phi0[..., None] * x
-        cphi = np.cos(phi)
-        g = np.maximum((rp * cphi - c) * gx, 0.0)
-        phik = phi0[..., None] * xk
-        cphik = np.cos(phik)
-        gk = np.maximum((rp * cphik - c) * gk_, 0.0)
-        gn, gk1 = _power_pair(g, gk, n)
+        # the (zero-weighted) power real.  Both node sets in one array: half the numpy calls, the same values
+        xx, gxx, m = _stacked_nodes(nodes, n)
+        call = np.cos(phi0[..., None] * xx)
+        gall = np.maximum((rp * call - c) * gxx, 0.0)
+        cphi, cphik = call[..., :m], call[..., m:]
+        gn, gk1 = _power_pair(gall[..., :m], gall[..., m:], n)
         f = (A * phi0) * ((gn * cphi) @ w)
         k = (A * n * phi0) * ((gk1 * cphik * cphik) @ wk)
         if c < 0 and np.any(full):
@@ -287,6 +292,31 @@ class HertzContact:
         dk = k - kt
         kxy = dk * ex * ey
         return np.array([f * ex, f * ey]), np.array([[kt + dk * ex * ex, kxy], [kxy, kt + dk * ey * ey]])
+
+    def averaged_force_one(self, dx: float, dy: float, nodes: int = 16) -> tuple[float, float]:
+        """The cage-averaged force (N) of one displacement, without the stiffness: (F_x, F_y) floats.
+
+        The same quadrature as :meth:`averaged_force_and_stiffness` on its
+        force node set only: an integrator's right-hand side needs the force
+        alone, and the stiffness node set is half of the work.
+        """
+        c = self.radial_clearance
+        r = math.hypot(dx, dy)
+        if c < 0 and r < -c:
+            f = float(self._radial_law(np.array([r]), nodes)[0][0])
+        elif r > c or (r == 0 and c == 0):
+            x, w, gx = _force_nodes(nodes, self.exponent)
+            phi0 = math.acos(max(-1.0, min(1.0, c / r))) if r > 0 else 0.5 * math.pi
+            cphi = np.cos(phi0 * x)
+            g = np.maximum((r * cphi - c) * gx, 0.0)
+            n = self.exponent
+            gn = g * np.sqrt(g) if n == 1.5 else (g if n == 1.0 else g**n)
+            f = self._average_constant() * phi0 * float((gn * cphi) @ w)
+        else:
+            return 0.0, 0.0
+        if r == 0:
+            return 0.0, 0.0
+        return f * dx / r, f * dy / r
 
     def averaged_force_sampled(self, dx, dy, samples: int, phase: float = 0.0):
         """The cage average by brute force: ``samples`` cage positions per ball pass (for checks)."""

@@ -125,6 +125,10 @@ class HarmonicBalance:
         ``g1(q (n,), tau) -> (f (n,), dg/dq (n, n))``: the same law for one
         state, faster for integrators (default: ``nonlinearity`` on one
         sample).
+    pointwise_force : callable or None
+        ``f1(q (n,), tau) -> f (n,)``: the force of ``pointwise`` alone, for
+        the right-hand side of a state integration (default: ``pointwise``'s
+        force).
     """
 
     M: np.ndarray
@@ -139,6 +143,7 @@ class HarmonicBalance:
     n_time: int | None = None
     switching: Callable | None = None
     pointwise: Callable | None = None
+    pointwise_force: Callable | None = None
 
     def __post_init__(self):
         self.M = np.atleast_2d(np.asarray(self.M, dtype=float))
@@ -171,6 +176,10 @@ class HarmonicBalance:
         self.m = self.nc * n
         self.tau = 2 * np.pi * np.arange(self.n_time) / self.n_time
         self.E = self.basis(self.tau)
+        # the forward transform of the AFT samples as a matrix: for the few harmonics and samples of the
+        # harmonic balance one small matrix product costs a tenth of an FFT call (whose overhead dominates)
+        self._W = (2.0 / self.n_time) * self.E.T
+        self._W[0] *= 0.5
         self._build_linear()
 
     # ----- Fourier machinery ------------------------------------------------
@@ -190,6 +199,8 @@ class HarmonicBalance:
         if N < 2 * self.H + 2:
             raise ValueError("need at least 2 H + 2 samples")
         X = np.asarray(X, dtype=float)
+        if N == self.n_time:
+            return self.E @ X
         spec = np.zeros(X.shape[:-2] + (N // 2 + 1, X.shape[-1]), dtype=complex)
         spec[..., 0, :] = N * X[..., 0, :]
         spec[..., 1 : self.H + 1, :] = 0.5 * N * (X[..., 1::2, :] - 1j * X[..., 2::2, :])
@@ -198,6 +209,8 @@ class HarmonicBalance:
     def to_freq(self, f: np.ndarray) -> np.ndarray:
         """Fourier coefficients (2H+1, ...) of samples ``f (N, ...)`` (real FFT along axis 0)."""
         N = f.shape[0]
+        if N == self.n_time:
+            return (self._W @ f.reshape(N, -1)).reshape((self.nc,) + f.shape[1:])
         S = np.fft.rfft(f, axis=0)
         out = np.empty((self.nc,) + f.shape[1:])
         out[0] = S[0].real / N
@@ -328,6 +341,7 @@ class HarmonicBalance:
             n_time,
             self.switching,
             self.pointwise,
+            self.pointwise_force,
         )
 
     def contact_changes(self, X: np.ndarray, n_time: int | None = None) -> np.ndarray:

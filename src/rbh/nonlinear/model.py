@@ -201,11 +201,18 @@ class NonlinearModel:
         q = np.asarray(q, dtype=float)
         theta = self.cage_angle if cage_angle is None else cage_angle
         f = K = 0.0
-        for B, c in self.link_contacts:
+        n = len(self.dofs)
+        for (B, c), BB in zip(self.link_contacts, self._link_outer):
             F, Kb = self._law(c, q @ B.T, mode, theta)
             f = f + F @ B
-            K = K + B.T @ Kb @ B
+            # B^T Kb B as one (N, 4) x (4, n^2) product: a batched matmul of tiny matrices costs 4x more
+            K = K + (Kb.reshape(-1, 4) @ BB).reshape(Kb.shape[:-2] + (n, n))
         return f, K
+
+    @cached_property
+    def _link_outer(self) -> tuple:
+        """Per link, the outer products B[a]^T B[b] of its rows as a (4, n^2) matrix (see :meth:`bearing`)."""
+        return tuple(np.einsum("ai,bj->abij", B, B).reshape(4, -1) for B, _ in self.link_contacts)
 
     @staticmethod
     def _law(c: HertzContact, d, mode: str, theta):
@@ -481,7 +488,30 @@ class NonlinearModel:
             return g1
         return self._pointwise_links(mode, subharmonic)
 
-    def _pointwise_links(self, mode: str, subharmonic: int) -> Callable:
+    def pointwise_force(self, mode: str | None = None, subharmonic: int = 1) -> Callable:
+        """``f1(q (n,), tau) -> f (n,)``: the force of :meth:`pointwise_nonlinearity` without its stiffness.
+
+        For the state integration of the shooting, whose right-hand side
+        needs the force alone: the stiffness is half of the cage-averaged
+        quadrature and most of the frozen law's arithmetic.
+        """
+        mode = mode or self.mode
+        contacts = self.link_contacts
+        if mode == "cage-averaged":
+            rows = [(B[0].copy(), B[1].copy(), c) for B, c in contacts]
+
+            def f1(q, tau):
+                f = None
+                for bx, by, c in rows:
+                    fx, fy = c.averaged_force_one(float(bx @ q), float(by @ q))
+                    part = fx * bx + fy * by
+                    f = part if f is None else f + part
+                return f
+
+            return f1
+        return self._pointwise_links(mode, subharmonic, force_only=True)
+
+    def _pointwise_links(self, mode: str, subharmonic: int, force_only: bool = False) -> Callable:
         """The lean law of several contact links at one cage angle, evaluated together (L links x Z elements).
 
         The links share the elements (the same angles, exponent and contact
@@ -520,6 +550,18 @@ class NonlinearModel:
             p = np.sqrt(delta) if n == 1.5 else (np.where(delta > 0, 1.0, 0.0) if n == 1.0 else delta ** (n - 1.0))
             return (kf * delta * p) @ P, (P.T * (kk * p)) @ P
 
+        if force_only:
+
+            def f1(q, tau):
+                P = projection(self.cage_angle + subharmonic * tau / Z) if mode == "rotating-cage" else P0
+                u = P @ q
+                raw = u - cr
+                eps = 1e-12 * np.max(np.abs(u)) + tol
+                delta = np.where(raw > eps, raw, 0.0) * ca
+                q_el = delta * np.sqrt(delta) if n == 1.5 else (delta if n == 1.0 else delta**n)
+                return (kf * q_el) @ P
+
+            return f1
         return g1
 
     def _pointwise_link(self, B: np.ndarray, c: HertzContact, mode: str, subharmonic: int) -> Callable:

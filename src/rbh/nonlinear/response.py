@@ -74,6 +74,7 @@ def harmonic_balance_problem(
         n_time,
         model.periodic_switching(mode, subharmonic),
         model.pointwise_nonlinearity(mode, subharmonic),
+        model.pointwise_force(mode, subharmonic),
     )
 
 

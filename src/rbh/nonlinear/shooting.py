@@ -184,14 +184,24 @@ def shoot(
         dPhi[n:] = -(MK + Minv @ Kt) @ Phi[:n] - MC @ Phi[n:]
         return np.concatenate([v, a, dPhi.reshape(-1)])
 
-    Pr, Pi = P.real.copy(), P.imag.copy()
+    # the state's right-hand side needs the force alone (the stiffness enters only the monodromy, by Magnus
+    # steps afterwards); the linear part folded into one matrix and the load into three vectors, since the
+    # per-call overhead, not the arithmetic, is what thousands of calls pay for
+    f1 = getattr(hb, "pointwise_force", None)
+    if f1 is None and (g1 is not None or g is not None):
+
+        def f1(q, tau):
+            return forces(tau / w0, q)[0]
+
+    A_lin = -np.hstack([MK, MC])
+    a_s, a_c, a_i = Minv @ fs, Minv @ P.real, Minv @ P.imag
 
     def rhs_state(t, z):
-        q, v = z[:n], z[n:]
-        f, _ = forces(t, q)
         wt = omega * t
-        a = Minv @ (fs + Pr * math.cos(wt) - Pi * math.sin(wt) - f) - MC @ v - MK @ q
-        return np.concatenate((v, a))
+        a = a_s + a_c * math.cos(wt) - a_i * math.sin(wt) + A_lin @ z
+        if f1 is not None:
+            a -= Minv @ f1(z[:n], w0 * t)
+        return np.concatenate((z[n:], a))
 
     k = 0
     if gaps is not None:
