@@ -131,3 +131,40 @@ def test_shooting_with_the_force_only_law_equals_the_full_law():
     assert lean.converged and full.converged and lean.events > 0
     assert np.max(np.abs(lean.y0 - full.y0)) <= 1e-6 * np.max(np.abs(full.y0))
     assert np.max(np.abs(np.abs(lean.multipliers) - np.abs(full.multipliers))) <= 1e-6
+
+
+@pytest.mark.parametrize("mode", ["frozen", "cage-averaged", "rotating-cage"])
+def test_periodic_force_equals_the_force_of_the_periodic_law(models, mode):
+    from dataclasses import replace
+
+    rng = np.random.default_rng(11)
+    for model in models:
+        if mode == "rotating-cage":
+            model = replace(model, contact=replace(model.contact, cage_speed_ratio=0.4))
+        q0 = model.static_equilibrium(mode="cage-averaged" if mode == "rotating-cage" else mode)
+        q = q0 + rng.normal(scale=2e-5, size=(64, model.n))
+        q[0] = 0.0  # the centre
+        tau = rng.uniform(0, 2 * np.pi, size=64)
+        f_full, _ = model.periodic_nonlinearity(mode)(q, tau)
+        f = model.periodic_force(mode)(q, tau)
+        scale = float(np.max(np.abs(f_full)))
+        assert scale > 0 and f.shape == f_full.shape
+        assert np.max(np.abs(f - f_full)) <= 1e-12 * scale
+
+
+def test_residual_with_the_force_only_law_equals_the_full_law():
+    from dataclasses import replace
+
+    for mode in ("frozen", "cage-averaged"):
+        model = build_model(rbh.load_machine(FORCED), mode=mode)
+        hb = harmonic_balance_problem(model, 7)
+        assert hb.force is not None
+        q0 = model.static_equilibrium()
+        w = 2 * math.pi * 64.0
+        X, _ = hb.solve(hb.linear_guess(w, q0, model.bearing(q0)[1]), w, 1e-4, 1e3)
+        full = replace(hb, force=None)
+        R, R_full = hb.residual(X, w), full.residual(X, w)
+        scale = np.max(np.abs(hb.excitation(w)))
+        assert np.max(np.abs(R - R_full)) <= 1e-12 * scale
+        Fn = hb.nonlinear_terms(X, jacobian=False)[0]
+        assert np.max(np.abs(Fn - full.nonlinear_terms(X)[0])) <= 1e-12 * np.max(np.abs(Fn))

@@ -228,7 +228,19 @@ class HertzContact:
         K[..., 1, 1] = kt + dk * ey * ey
         return F, K
 
-    def _radial_law(self, r: np.ndarray, nodes: int):
+    def averaged_force(self, dx, dy, nodes: int = 16) -> np.ndarray:
+        """The force (..., 2) in N of :meth:`averaged_force_and_stiffness` alone (its force node set only)."""
+        dx, dy = np.broadcast_arrays(np.asarray(dx, dtype=float), np.asarray(dy, dtype=float))
+        r = np.hypot(dx, dy)
+        f = self._radial_law(r, nodes, stiffness=False)
+        pos = r > 0
+        inv = np.where(pos, f / np.where(pos, r, 1.0), 0.0)  # f(0) = 0: no force at the centre
+        F = np.empty(r.shape + (2,))
+        F[..., 0] = dx * inv
+        F[..., 1] = dy * inv
+        return F
+
+    def _radial_law(self, r: np.ndarray, nodes: int, stiffness: bool = True):
         """f(r) (N) and f'(r) (N/m) of the cage-averaged bearing."""
         n, c = self.exponent, self.radial_clearance
         A = self._average_constant()
@@ -244,6 +256,17 @@ class HertzContact:
         rp = r[..., None]
         # (r cos phi - c) / (1 - x^2) is analytic on [-1, 1]; outside the load zone phi0 = 0 and the clamp keeps
         # the (zero-weighted) power real.  Both node sets in one array: half the numpy calls, the same values
+        if not stiffness:
+            x, _, gx = _force_nodes(nodes, n)
+            cphi = np.cos(phi0[..., None] * x)
+            g = np.maximum((rp * cphi - c) * gx, 0.0)
+            gn = g * np.sqrt(g) if n == 1.5 else (g if n == 1.0 else g**n)
+            f = (A * phi0) * ((gn * cphi) @ w)
+            if c < 0 and np.any(full):
+                rf = r[full][..., None]
+                phi = 2 * np.pi * (np.arange(4 * nodes) + 0.5) / (4 * nodes)
+                f[full] = A * 2 * np.pi * np.mean((rf * np.cos(phi) - c) ** n * np.cos(phi), axis=-1)
+            return f
         xx, gxx, m = _stacked_nodes(nodes, n)
         call = np.cos(phi0[..., None] * xx)
         gall = np.maximum((rp * call - c) * gxx, 0.0)

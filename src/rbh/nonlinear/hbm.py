@@ -125,6 +125,10 @@ class HarmonicBalance:
         ``g1(q (n,), tau) -> (f (n,), dg/dq (n, n))``: the same law for one
         state, faster for integrators (default: ``nonlinearity`` on one
         sample).
+    force : callable or None
+        ``f(q (N, n), tau (N,)) -> (N, n)``: the force of ``nonlinearity``
+        alone, for residuals without Jacobian (default: ``nonlinearity``'s
+        force).
     pointwise_force : callable or None
         ``f1(q (n,), tau) -> f (n,)``: the force of ``pointwise`` alone, for
         the right-hand side of a state integration (default: ``pointwise``'s
@@ -144,6 +148,7 @@ class HarmonicBalance:
     switching: Callable | None = None
     pointwise: Callable | None = None
     pointwise_force: Callable | None = None
+    force: Callable | None = None
 
     def __post_init__(self):
         self.M = np.atleast_2d(np.asarray(self.M, dtype=float))
@@ -252,6 +257,8 @@ class HarmonicBalance:
             return np.zeros(self.m), (np.zeros((self.m, self.m)) if jacobian else None)
         Xm = X.reshape(self.nc, self.n)
         q = self.to_time(Xm)
+        if not jacobian and self.force is not None:
+            return self.to_freq(self.force(q, self.tau)).reshape(-1), None
         f, Kt = self.nonlinearity(q, self.tau)
         Fn = self.to_freq(f).reshape(-1)
         if not jacobian:
@@ -342,6 +349,7 @@ class HarmonicBalance:
             self.switching,
             self.pointwise,
             self.pointwise_force,
+            self.force,
         )
 
     def contact_changes(self, X: np.ndarray, n_time: int | None = None) -> np.ndarray:

@@ -465,6 +465,35 @@ class NonlinearModel:
 
         return g
 
+    def periodic_force(self, mode: str | None = None, subharmonic: int = 1) -> Callable:
+        """``g(q (N, n), tau (N,)) -> f (N, n)``: the force of :meth:`periodic_nonlinearity` alone.
+
+        For the residual-only evaluations of the harmonic balance (line
+        search, checks), which do not need the tangent stiffness.
+        """
+        mode = mode or self.mode
+        contacts = self.link_contacts
+        if mode == "rotating-cage":
+            self.cage_speed_ratio()
+        Z = self.contact.Z
+
+        def g(q, tau):
+            q = np.asarray(q, dtype=float)
+            f = 0.0
+            for B, c in contacts:
+                d = q @ B.T
+                if mode == "cage-averaged":
+                    F = c.averaged_force(d[..., 0], d[..., 1])
+                else:
+                    theta = self.cage_angle
+                    if mode == "rotating-cage":
+                        theta = theta + subharmonic * np.asarray(tau, dtype=float) / Z
+                    F = c.force(d[..., 0], d[..., 1], theta)
+                f = f + F @ B
+            return f
+
+        return g
+
     def pointwise_nonlinearity(self, mode: str | None = None, subharmonic: int = 1) -> Callable:
         """``g1(q (n,), tau) -> (f (n,), K (n, n))``: :meth:`periodic_nonlinearity` for one state, lean.
 

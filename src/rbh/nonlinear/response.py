@@ -75,6 +75,7 @@ def harmonic_balance_problem(
         model.periodic_switching(mode, subharmonic),
         model.pointwise_nonlinearity(mode, subharmonic),
         model.pointwise_force(mode, subharmonic),
+        model.periodic_force(mode, subharmonic),
     )
 
 
