@@ -74,6 +74,12 @@ def _stacked_nodes(m: int, n: float):
 
 
 @lru_cache(maxsize=64)
+def _average_constant(Z: int, K_n: float, n: float, alpha: float) -> float:
+    """Z K_n cos^(n+1)(alpha) / (2 pi) of the cage average, cached for the one-state force of integrators."""
+    return Z * K_n * math.cos(alpha) ** (n + 1) / (2 * np.pi)
+
+
+@lru_cache(maxsize=64)
 def _force_nodes(m: int, n: float):
     """The force node set of :func:`_averaging_nodes`: nodes, weights and 1 / (1 - x^2)."""
     x, w, gx = _averaging_nodes(m, n)[:3]
@@ -334,7 +340,7 @@ class HertzContact:
             g = np.maximum((r * cphi - c) * gx, 0.0)
             n = self.exponent
             gn = g * np.sqrt(g) if n == 1.5 else (g if n == 1.0 else g**n)
-            f = self._average_constant() * phi0 * float((gn * cphi) @ w)
+            f = _average_constant(self.Z, self.K_n, n, self.contact_angle) * phi0 * float((gn * cphi) @ w)
         else:
             return 0.0, 0.0
         if r == 0:
