@@ -78,6 +78,72 @@ def continuation_timing(mode: str, repeat: int, shooting: bool = True):
     return model, r, wall, cpu
 
 
+# one timed child: the cage-averaged 200-point run with the new stability, with a given ``src`` on the path
+_CHILD = r"""
+import os, sys, json, time, warnings
+for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[v] = "1"
+sys.path.insert(0, sys.argv[1])
+import rbh
+from rbh.nonlinear.model import build_model
+from rbh.nonlinear.response import frequency_response
+warnings.simplefilter("ignore")
+model = build_model(rbh.load_machine(sys.argv[2]), mode="cage-averaged")
+def run():
+    return frequency_response(model, 20, 300, 7, max_points=200, step=0.025, progress=False, shooting=True, refine=True)
+run()  # warm: caches, imports
+best = None
+for _ in range(int(sys.argv[3])):
+    c0, w0 = time.process_time(), time.perf_counter()
+    r = run()
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    if best is None or cpu < best[0]:
+        best = (cpu, wall, len(r), int(sum(m == "shooting" for m in r.stability_method)))
+print(json.dumps(dict(zip(("cpu_s", "wall_s", "points", "shot"), best))))
+"""
+
+
+def against(commit: str, rounds: int, repeat: int):
+    """CPU seconds of the cage-averaged run (new stability) with ``commit``'s src and with this one, alternated.
+
+    The two codes cannot share one interpreter (both are ``rbh``), so each
+    round runs one child per code back to back, old first; the load of a
+    shared machine then weighs on both alike, and the ratio is the stable
+    figure.
+    """
+    import json
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(
+            ["git", "-C", str(ROOT), "archive", commit, "src"], check=True, capture_output=True
+        ).stdout
+        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        rows = []
+        for k in range(rounds):
+            row = {}
+            for name, src in ((commit, os.path.join(tmp, "src")), ("this", str(ROOT / "src"))):
+                out = subprocess.run(
+                    [sys.executable, "-c", _CHILD, src, str(CONFIG), str(repeat)],
+                    check=True,
+                    capture_output=True,
+                    text=True,
+                ).stdout
+                row[name] = json.loads(out.strip().splitlines()[-1])
+            row["load"] = os.getloadavg()[0]
+            rows.append(row)
+            print(
+                f"round {k + 1}: {commit} CPU {row[commit]['cpu_s']:.3f} s (wall {row[commit]['wall_s']:.3f}, "
+                f"{row[commit]['shot']} shot), this CPU {row['this']['cpu_s']:.3f} s (wall {row['this']['wall_s']:.3f}, "
+                f"{row['this']['shot']} shot), ratio {row[commit]['cpu_s'] / row['this']['cpu_s']:.2f}, "
+                f"load {row['load']:.1f}"
+            )
+    best_old = min(r[commit]["cpu_s"] for r in rows)
+    best_new = min(r["this"]["cpu_s"] for r in rows)
+    print(f"best CPU: {commit} {best_old:.3f} s, this {best_new:.3f} s: {best_old / best_new:.2f}x")
+
+
 def time_integration(model, r, frequencies, eps_target, x14):
     """CPU s per steady state and the errors vs H = 14 of integrations from the static state (transient to eps)."""
     modes = modal(model.linearized_system())
@@ -111,7 +177,19 @@ def reference(model, r, frequencies):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeat", type=int, default=3, help="best of this many continuations (by CPU time)")
+    p.add_argument(
+        "--against",
+        metavar="COMMIT",
+        help="only time the cage-averaged run with the new stability against COMMIT's code (e.g. 2ec0ba2), "
+        "alternating child processes",
+    )
+    p.add_argument("--rounds", type=int, default=2, help="alternations of --against")
     args = p.parse_args(argv)
+    if args.against:
+        print(f"load average at start {os.getloadavg()[0]:.1f} (2 cores); best of {args.repeat} per child")
+        against(args.against, args.rounds, args.repeat)
+        print(f"load average at the end {os.getloadavg()[0]:.1f}")
+        return
 
     print(f"rbh {rbh.__version__}, numpy {np.__version__}, BLAS threads pinned to 1")
     print(f"config: {CONFIG.relative_to(ROOT)}; load average at start {os.getloadavg()[0]:.1f} (2 cores)")
