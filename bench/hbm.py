@@ -25,6 +25,11 @@ Times are CPU seconds of this process (``time.process_time``) next to wall
 seconds: on a shared, loaded machine the wall time of the same run varies
 several-fold with the load; the CPU time much less.
 
+``python bench/hbm.py --against 2ec0ba2`` times only the cage-averaged run
+with the new stability, with that commit's ``src`` (``git archive``) and with
+this one in alternating child processes: on a loaded machine the ratio of the
+two is the figure that holds still.
+
 BLAS threads are pinned to one (the matrices are small; threads only add
 overhead and noise), through the environment, before numpy is imported.
 """
