@@ -74,6 +74,8 @@ def harmonic_balance_problem(
         n_time,
         model.periodic_switching(mode, subharmonic),
         model.pointwise_nonlinearity(mode, subharmonic),
+        model.pointwise_force(mode, subharmonic),
+        model.periodic_force(mode, subharmonic),
     )
 
 
