@@ -186,8 +186,12 @@ def test_the_path_choice(monkeypatch):
     monkeypatch.setenv("RBH_COMPILED", "0")
     assert compiled.kernels(1e12) is None and not compiled.available()
     monkeypatch.delenv("RBH_COMPILED")
-    # numba is imported in this process (by the fixture): small work takes the compiled path too
-    assert compiled.kernels(1) is not None and compiled.available()
+    # numba is imported in this process (by the fixture), yet small work stays on the numpy path: the path
+    # depends on the evaluation, not on the process's history (the same command writes the same bytes)
+    assert compiled.kernels(1) is None and compiled.available()
+    assert compiled.kernels(compiled.THRESHOLD) is not None
+    monkeypatch.setenv("RBH_COMPILED", "1")
+    assert compiled.kernels(1) is not None
 
 
 def test_a_fresh_process_takes_the_numpy_path_below_the_threshold_and_compiled_above():

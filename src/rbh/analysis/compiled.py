@@ -13,9 +13,13 @@ seconds, more than the numpy kernel needs for ~1e8 points.
 :func:`kernels` hands out the compiled kernels only
 
 * when ``RBH_COMPILED=1`` (always, if numba is installed),
-* or when numba is already imported in this process (nothing left to pay),
 * or when the work (frequency points x pole rows x designs) reaches
   :data:`THRESHOLD`.
+
+The choice depends on the evaluation alone, never on what else the process
+did before (e.g. imported numba): the two paths agree to round-off, not bit
+for bit, and the same command must write the same bytes whatever ran before
+it in the process.
 
 The kernels are compiled ahead of their first call (explicit signatures)
 with ``cache=True``: numba keeps the machine code beside this file, or in a
@@ -65,19 +69,16 @@ def kernels(work: float):
     ----------
     work : float
         Size of the evaluation about to be made; below :data:`THRESHOLD` the
-        compiled kernels are used only where numba is already imported (or
-        ``RBH_COMPILED=1``).
+        compiled kernels are used only with ``RBH_COMPILED=1``.
     """
     mode = os.environ.get("RBH_COMPILED", "").strip()
     if mode == "0":
         return None
+    if "error" in _STATE or (mode != "1" and work < THRESHOLD):
+        return None
     found = _STATE.get("module")
     if found is not None:
         return found
-    if "error" in _STATE:
-        return None
-    if mode != "1" and "numba" not in sys.modules and work < THRESHOLD:
-        return None
     if importlib.util.find_spec("numba") is None:
         return None
     try:

@@ -29,6 +29,13 @@ FILES = ("table2.csv", "table2.md", "fig2.png", "fig3.png", "fig4.png", "results
 MARKER = ".rbh-paper"
 
 
+def _signed(x: float, digits: int) -> str:
+    """``x`` with its sign at ``digits`` decimals; a value that rounds to zero is "+0.00", never "-0.00"
+    (its sign would be round-off: the report must not change with the machine)."""
+    r = round(float(x), digits)
+    return f"{(r if r != 0 else 0.0):+.{digits}f}"
+
+
 def _fmt(v, spec=".4g", none="—"):
     return none if v is None else format(v, spec)
 
@@ -94,8 +101,8 @@ def table_markdown(rr: ReadingResult) -> str:
         e = r.errors()
         tag = ("identified from: " + ", ".join(r.used)) if r.used else "predicted"
         lines.append(
-            f"| {r.case.name} | {r.f_res_hz:.2f} | {r.case.f_res_hz:g} | {e['f_res_pct']:+.2f} | "
-            f"{r.amplitude:.3e} | {r.case.amplitude:.3g} | {e['amplitude_pct']:+.1f} | "
+            f"| {r.case.name} | {r.f_res_hz:.2f} | {r.case.f_res_hz:g} | {_signed(e['f_res_pct'], 2)} | "
+            f"{r.amplitude:.3e} | {r.case.amplitude:.3g} | {_signed(e['amplitude_pct'], 1)} | "
             f"{_fmt(r.shift_pct, '+.1f')} | {_fmt(r.case.shift_pct, '+g')} | {_fmt(e.get('shift_pp'), '+.1f')} | "
             f"{_fmt(r.change_pct, '+.1f')} | {_fmt(r.case.change_pct, '+g')} | {_fmt(e.get('change_pp'), '+.1f')} | "
             f"{tag} |"
@@ -296,7 +303,7 @@ def report_markdown(study: PaperStudy) -> str:
         f"k_b and c_b ({idn['c_b_n_s_per_m']:.4g} N s/m) from the rigid row and puts the *peak of the shaft's "
         f"receptance* at {idn['peak_y_i_over_y_i_hz']:.2f} Hz (undamped: {idn['undamped_f1_hz']:.2f} Hz).  Both "
         'are defensible readings of "the first resonance at 68 Hz"; the areas differ by '
-        f"{100 * (idn['area_m2'] / ex['area_m2'] - 1):+.2f} %.\n"
+        f"{_signed(100 * (idn['area_m2'] / ex['area_m2'] - 1), 2)} %.\n"
     )
     add("## Table 2: rbh beside the paper\n")
     add(table_markdown(rr))
@@ -308,8 +315,8 @@ def report_markdown(study: PaperStudy) -> str:
     add(
         "The printed percentages follow from the printed rows: "
         + "; ".join(
-            f"{o['case']}: shift {o['shift_pct_from_rows']:+.1f} % (printed {o['shift_pct_printed']:+g}), "
-            f"change {o['change_pct_from_rows']:+.1f} % (printed {o['change_pct_printed']:+g})"
+            f"{o['case']}: shift {_signed(o['shift_pct_from_rows'], 1)} % (printed {o['shift_pct_printed']:+g}), "
+            f"change {_signed(o['change_pct_from_rows'], 1)} % (printed {o['change_pct_printed']:+g})"
             for o in own
         )
         + ".  The abstract's \"50-64 %\" is the table's 51-64 %.\n"
@@ -317,12 +324,12 @@ def report_markdown(study: PaperStudy) -> str:
     f_pred = [r for r in rr.rows[1:] if not r.used]
     add(
         "rbh predicts the frequencies the paper prints for 3 and 4 mm to "
-        + ", ".join(f"{r.errors()['f_res_pct']:+.2f} %" for r in f_pred)
+        + ", ".join(f"{_signed(r.errors()['f_res_pct'], 2)} %" for r in f_pred)
         + ", so its shifts of "
-        + ", ".join(f"{r.shift_pct:+.1f} %" for r in rr.rows[1:])
+        + ", ".join(f"{_signed(r.shift_pct, 1)} %" for r in rr.rows[1:])
         + " reproduce the claimed 51-64 %.  The amplitude claim does not survive: with η = 0.12 the predicted "
         "amplitude *changes* are "
-        + ", ".join(f"{r.change_pct:+.1f} %" for r in rr.rows[1:])
+        + ", ".join(f"{_signed(r.change_pct, 1)} %" for r in rr.rows[1:])
         + " (see the next section).\n"
     )
     add("### k_pu ∝ 1/t\n")
@@ -357,13 +364,15 @@ def report_markdown(study: PaperStudy) -> str:
     )
     add("| reading | ζ_b | η | predicted amplitude error [%] |\n|---|---:|---:|---|")
     for x in amp["readings"]:
-        errs = ", ".join(f"{k}: {v:+.1f}" for k, v in x["amplitude_errors_pct"].items())
+        errs = ", ".join(f"{k}: {_signed(v, 1)}" for k, v in x["amplitude_errors_pct"].items())
         add(f"| {x['label']} | {x['zeta_b']:.3g} | {x['eta']:.3g} | {errs} |")
     by_key = {r.reading.key: r for r in study.readings}
     tiny, scaled, mob = by_key["eta-from-amplitude"], by_key["scale-from-amplitude"], by_key["mobility"]
 
     def predicted(r):
-        return ", ".join(f"{x.errors()['amplitude_pct']:+.1f} %" for x in r.rows if not x.used and x.case.thickness)
+        return ", ".join(
+            f"{_signed(x.errors()['amplitude_pct'], 1)} %" for x in r.rows if not x.used and x.case.thickness
+        )
 
     mob_err = [abs(x.errors()["amplitude_pct"]) for x in mob.rows if x.case.thickness]
     add(
@@ -452,13 +461,13 @@ def report_markdown(study: PaperStudy) -> str:
     q0 = study.base.load.magnitude
     lo, hi = rows[0.5 * q0], rows[2.0 * q0]
     add(
-        f"\nHalving or doubling Q changes k_yy by {100 * (lo['k_yy_n_per_m'] / rows[q0]['k_yy_n_per_m'] - 1):+.0f} % "
-        f"/ {100 * (hi['k_yy_n_per_m'] / rows[q0]['k_yy_n_per_m'] - 1):+.0f} % (k ∝ Q^(1/3) for balls without "
+        f"\nHalving or doubling Q changes k_yy by {_signed(100 * (lo['k_yy_n_per_m'] / rows[q0]['k_yy_n_per_m'] - 1), 0)} % "
+        f"/ {_signed(100 * (hi['k_yy_n_per_m'] / rows[q0]['k_yy_n_per_m'] - 1), 0)} % (k ∝ Q^(1/3) for balls without "
         "clearance) and the rigid-support resonance in y by "
-        f"{100 * (max(lo['f_rigid_hz']) / max(rows[q0]['f_rigid_hz']) - 1):+.1f} % / "
-        f"{100 * (max(hi['f_rigid_hz']) / max(rows[q0]['f_rigid_hz']) - 1):+.1f} %; on the 2 mm layer the first "
-        f"mode moves only {100 * (min(lo['f_pu_2mm_hz']) / min(rows[q0]['f_pu_2mm_hz']) - 1):+.1f} % / "
-        f"{100 * (min(hi['f_pu_2mm_hz']) / min(rows[q0]['f_pu_2mm_hz']) - 1):+.1f} %, because the layer, not "
+        f"{_signed(100 * (max(lo['f_rigid_hz']) / max(rows[q0]['f_rigid_hz']) - 1), 1)} % / "
+        f"{_signed(100 * (max(hi['f_rigid_hz']) / max(rows[q0]['f_rigid_hz']) - 1), 1)} %; on the 2 mm layer the first "
+        f"mode moves only {_signed(100 * (min(lo['f_pu_2mm_hz']) / min(rows[q0]['f_pu_2mm_hz']) - 1), 1)} % / "
+        f"{_signed(100 * (min(hi['f_pu_2mm_hz']) / min(rows[q0]['f_pu_2mm_hz']) - 1), 1)} %, because the layer, not "
         "the bearing, is the soft element.  The load direction matters too: a radial load makes the bearing "
         f"anisotropic, k_xx/k_yy = {rows[q0]['k_xx_n_per_m'] / rows[q0]['k_yy_n_per_m']:.2f} at 9 kN — more than "
         'the "slight anisotropy k_bx ≠ k_by" the paper mentions — and the stiff axis is the load\'s.\n'
@@ -486,7 +495,7 @@ def report_markdown(study: PaperStudy) -> str:
         add(
             f"| {name} | "
             + " | ".join(
-                f"{r['f_res_hz']:.1f} Hz ({r['shift_pct']:+.1f} %), k_y = {r['k_pu_y_n_per_m']:.3g} N/m"
+                f"{r['f_res_hz']:.1f} Hz ({_signed(r['shift_pct'], 1)} %), k_y = {r['k_pu_y_n_per_m']:.3g} N/m"
                 for r in rows[1:]
             )
             + " |"
