@@ -40,6 +40,7 @@ import numpy as np
 
 from ..system import System, coupled_groups
 from . import compiled
+from .block_residues import block_poles_residues
 
 __all__ = ["ModalExpansion", "SELF_CHECK_RTOL", "cached_expansion"]
 
@@ -168,26 +169,18 @@ class ModalExpansion:
                 continue  # no input in this group, or no output: those entries are exactly 0
             nb = len(g)
             m = [m_all[j] for j in g]
-            A = [[0.0] * (2 * nb) for _ in range(2 * nb)]  # [[0, I], [-M^-1 K, -M^-1 C]]
-            for i, gi in enumerate(g):
-                A[i][nb + i] = 1.0
-                Ki, Ci, mi = Kl[gi], Cl[gi], m[i]
-                for j, gj in enumerate(g):
-                    A[nb + i][j] = -Ki[gj] / mi
-                    A[nb + i][nb + j] = -Ci[gj] / mi
-            found = _eig(np.array(A, dtype=complex if not real_system else float))
-            if found is None:
-                self.ok = False
-                return
-            lam, Vl, Wl = found
-            # conditioning in the 1-norm from the inverse needed anyway (no SVD): within 2n of the 2-norm one;
-            # the self-check judges the result itself
-            cond = max(sum(abs(row[r]) for row in Vl) for r in range(2 * nb)) * max(
-                sum(abs(row[r]) for row in Wl) for r in range(2 * nb)
-            )
-            if not cond < _COND_LIMIT:
-                self.ok = False
-                return
+            closed = None
+            if real_system and nb <= 2:
+                # poles and residues in closed form (no eigen-decomposition); None -> the state matrix below
+                closed = block_poles_residues(m, [[Kl[i][j] for j in g] for i in g], [[Cl[i][j] for j in g] for i in g])
+            if closed is not None:
+                lam, res = closed
+            else:
+                found = self._decompose(m, Kl, Cl, g, real_system)
+                if found is None:
+                    self.ok = False
+                    return
+                lam, res = found
             poles += lam
             self._probe_scale = max(self._probe_scale, max(abs(x) for x in lam))
             tol = 1e-12 * max(max(abs(x) for x in lam), 1.0)
@@ -195,15 +188,15 @@ class ModalExpansion:
             real_roots = [r for r, x in enumerate(lam) if abs(x.imag) <= tol]
             paired = real_system and 2 * len(upper) + len(real_roots) == len(lam)
             for r in upper + real_roots if paired else range(len(lam)):
-                R = [0j] * nio  # R[(row, col)] = V[out, r] W[r, n + in] / m_in
+                lr = lam[r] if not paired or lam[r].imag > tol else complex(lam[r].real, 0.0)
+                R = [0j] * nio  # R[(row, col)]: the residue of H[out, in] at lambda_r
                 for ro, lo in rows:
-                    v = Vl[lo][r]
                     for co, li in cols:
-                        R[ro * nin + co] = v * Wl[r][nb + li] / m[li]
+                        R[ro * nin + co] = res(r, lr, lo, li)
                 if paired and lam[r].imag > tol:
                     pairs.append((lam[r], R))
                 else:
-                    singles.append((complex(lam[r].real, 0.0) if paired else lam[r], R))
+                    singles.append((lr, R))
         self.poles = np.array(poles, dtype=complex)
         self.npair, self.nsingle = npair, ns = len(pairs), len(singles)
         # G: rows of Z -> columns (re, im) of every entry, interleaved so that Z^T G is the complex result
@@ -231,6 +224,37 @@ class ModalExpansion:
             self.alpha2, self.beta = ab[0][:, None], ab[1][:, None]
         # the sums divide by (q - w^2)^2 + (p w)^2 and alpha^2 + (w - beta)^2: zero only for p = 0 or alpha = 0
         self._exact_zero_division = any(lu.real == 0 for lu, _ in pairs) or any(ls.real == 0 for ls, _ in singles)
+
+    @staticmethod
+    def _decompose(m, Kl, Cl, g, real_system):
+        """(poles, residue(r, lam, lo, li)) of group ``g`` from its state matrix; None if refused.
+
+        Refused: LAPACK fails, or the eigenvectors are too ill-conditioned (:data:`_COND_LIMIT`).
+        """
+        nb = len(g)
+        A = [[0.0] * (2 * nb) for _ in range(2 * nb)]  # [[0, I], [-M^-1 K, -M^-1 C]]
+        for i, gi in enumerate(g):
+            A[i][nb + i] = 1.0
+            Ki, Ci, mi = Kl[gi], Cl[gi], m[i]
+            for j, gj in enumerate(g):
+                A[nb + i][j] = -Ki[gj] / mi
+                A[nb + i][nb + j] = -Ci[gj] / mi
+        found = _eig(np.array(A, dtype=complex if not real_system else float))
+        if found is None:
+            return None
+        lam, Vl, Wl = found
+        # conditioning in the 1-norm from the inverse needed anyway (no SVD): within 2n of the 2-norm one;
+        # the self-check judges the result itself
+        cond = max(sum(abs(row[r]) for row in Vl) for r in range(2 * nb)) * max(
+            sum(abs(row[r]) for row in Wl) for r in range(2 * nb)
+        )
+        if not cond < _COND_LIMIT:
+            return None
+
+        def residue(r, lam_r, lo, li):  # V[out, r] W[r, n + in] / m_in
+            return Vl[lo][r] * Wl[r][nb + li] / m[li]
+
+        return lam, residue
 
     @property
     def probe_scale(self) -> float:
