@@ -127,6 +127,15 @@ class Coefficient2x2:
             raise ValueError("this coefficient depends on frequency")
         return self._constant
 
+    @property
+    def constant_list(self) -> tuple[list, bool]:
+        """(the constant value as nested Python lists, whether it is complex), made once per coefficient."""
+        found = self.__dict__.get("_constant_list")
+        if found is None:
+            c = self.constant
+            found = self._constant_list = (c.tolist(), c.dtype.kind == "c")
+        return found
+
     def __call__(self, omega) -> np.ndarray:
         """The coefficient at ``omega`` (rad/s): ndarray (nf, 2, 2)."""
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
@@ -241,7 +250,7 @@ class Link:
 
 
 #: attributes a System derives and caches; not part of its state (rebuilt where a pickled system lands)
-_DERIVED = ("_constant_mck", "cache", "dofs", "all_dofs", "is_constant")  # cached on the instance, not state
+_DERIVED = ("_constant_mck", "constant_lists", "cache", "dofs", "all_dofs", "is_constant")  # cached on the instance, not state
 
 
 @dataclass(frozen=True)
@@ -371,21 +380,30 @@ class System(Travels):
         return self._constant_mck
 
     @cached_property
-    def _constant_mck(self):
+    def constant_lists(self) -> tuple[list, list, list]:
+        """(diag M, C, K) of a frequency-independent system as Python lists (floats, or complex where a link is).
+
+        For the small-matrix set-up of the analyses (a few DOFs: each array call costs more than the arithmetic).
+        """
+        if not self.is_constant:
+            raise ValueError("the system has frequency-dependent coefficients")
         # a System is immutable: assemble once, from the links' constant 2x2 blocks (as _assemble does), in
         # Python numbers: a 4-DOF model is a few dozen scalar additions, where array slices cost a call each
-        n = self.n
-        start = {d: i for i, d in enumerate(self.dofs) if d.startswith("x_")}
-        blocks = [(link, link.stiffness.constant, link.damping.constant) for link in self.links]
+        dofs = self.dofs
+        n = len(dofs)
+        masses = self.masses
+        m = [float(masses[d[2:]]) for d in dofs]  # a DOF name is "x_<node>" or "y_<node>"
+        start = {d[2:]: i for i, d in enumerate(dofs) if d[0] == "x"}
+        blocks = [(link, link.stiffness.constant_list, link.damping.constant_list) for link in self.links]
         # complex only where a link is: Coefficient2x2 stores a constant without imaginary part as float
-        kinds = [any(x[w].dtype.kind == "c" for x in blocks) for w in (1, 2)]
+        kinds = [any(x[w][1] for x in blocks) for w in (1, 2)]
         K = [[0j if kinds[0] else 0.0] * n for _ in range(n)]
         C = [[0j if kinds[1] else 0.0] * n for _ in range(n)]
-        for link, k_const, c_const in blocks:
-            a = None if link.a is None else start.get("x_" + link.a)
-            b = None if link.b is None else start.get("x_" + link.b)
+        for link, (k_const, _), (c_const, _) in blocks:
+            a = None if link.a is None else start.get(link.a)
+            b = None if link.b is None else start.get(link.b)
             for out, const in ((K, k_const), (C, c_const)):
-                for i, row in enumerate(const.tolist()):
+                for i, row in enumerate(const):
                     for j, v in enumerate(row):
                         if not v:
                             continue  # adding 0 changes nothing (no -0.0 can arise from +0)
@@ -396,10 +414,16 @@ class System(Travels):
                         if a is not None and b is not None:
                             out[a + i][b + j] -= v
                             out[b + i][a + j] -= v
-        K, C = (np.array(X).reshape(n, n) for X in (K, C))
         # complex parts that cancel in the sum leave a real matrix (as the links' own constants are stored)
-        K, C = (X.real.copy() if X.dtype.kind == "c" and not X.imag.any() else X for X in (K, C))
-        out = (self.M, C, K)
+        K, C = ([[v.real for v in row] for row in X] if kind and not any(v.imag for row in X for v in row) else X
+                for X, kind in ((K, kinds[0]), (C, kinds[1])))
+        return m, C, K
+
+    @cached_property
+    def _constant_mck(self):
+        m, C, K = self.constant_lists
+        n = len(m)
+        out = (np.diag(m).reshape(n, n), np.array(C).reshape(n, n), np.array(K).reshape(n, n))
         for a in out:
             a.flags.writeable = False
         return out

@@ -59,8 +59,7 @@ def _constant_lists(system: System):
     """
     found = system.cache.get("constant-lists")
     if found is None:
-        M, C, K = system.constant_matrices()
-        m, Kl, Cl = np.diagonal(M).tolist(), K.tolist(), C.tolist()
+        m, Cl, Kl = system.constant_lists
         n = len(m)
         # M is diagonal: K and C alone couple DOFs
         linked = [[bool(Kl[i][j] or Cl[i][j]) for j in range(n)] for i in range(n)]
@@ -127,8 +126,8 @@ class ModalExpansion:
 
     Parameters
     ----------
-    M, C, K : ndarray (n, n)
-        Constant matrices (M diagonal; K and C may be complex).
+    M, C, K : ndarray (n, n) or None
+        Constant matrices (M diagonal; K and C may be complex); None when ``lists`` is given.
     groups : list of list of int
         Groups of DOFs that M, C, K couple (:func:`constant_groups`).
     in_idx, out_idx : sequence of int
@@ -156,8 +155,8 @@ class ModalExpansion:
         nout, nin = len(out_idx), len(in_idx)
         self.shape = (nout, nin)
         nio = nout * nin
-        real_system = not (np.iscomplexobj(K) or np.iscomplexobj(C))
         m_all, Kl, Cl = lists if lists is not None else (np.diagonal(M).tolist(), K.tolist(), C.tolist())
+        real_system = not any(isinstance(v, complex) for X in (Kl, Cl) for row in X for v in row)
         pairs, singles = [], []  # (lambda, residues over the nio entries) per pole
         poles = []
         self.ok = True
@@ -381,8 +380,9 @@ def cached_expansion(system: System, in_idx, out_idx, omega=None):
     if key in cache:
         found = cache[key]
         return found if omega is None else (found, None if found is None else found(omega))
-    M, C, K = system.constant_matrices()
+    # the set-up needs only the Python lists (no arrays of M, C, K are made for it)
     *lists, groups = _constant_lists(system)
+    M = C = K = None
     expansion = ModalExpansion(M, C, K, groups, in_idx, out_idx, lists)
     H = None
     if expansion.ok:
