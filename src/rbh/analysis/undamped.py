@@ -38,12 +38,15 @@ def is_undamped(system: System) -> bool:
     cached = system.cache.get("is-undamped")  # asked by every FRF call; the system is immutable
     if cached is not None:
         return cached
-    _, C, K = system.constant_matrices()
-    if C.any() or np.iscomplexobj(K):
+    # on the Python lists of the few DOFs: each array call would cost more than the comparison
+    _, C, K = system.constant_lists
+    if any(v for row in C for v in row) or any(isinstance(v, complex) for row in K for v in row):
         out = False
     else:
-        scale = float(np.max(np.abs(K)))
-        out = bool(np.max(np.abs(K - K.T)) <= 64 * np.finfo(float).eps * scale)
+        n = len(K)
+        scale = max(abs(v) for row in K for v in row)
+        asym = max(abs(K[i][j] - K[j][i]) for i in range(n) for j in range(n))
+        out = asym <= 64 * np.finfo(float).eps * scale
     system.cache["is-undamped"] = out
     return out
 
