@@ -52,7 +52,9 @@ _COND_LIMIT = 1e8
 
 
 def _constant_lists(system: System):
-    """(diag M, K, C) of a constant system as Python lists, and the groups of DOFs they couple (cached).
+    """(diag M, K, C) of a constant system as Python lists, the groups of DOFs they couple, and whether K, C are real.
+
+    Cached on the system.
 
     The set-up of the expansion works on Python numbers: for a few DOFs each array call costs more than
     the arithmetic it does.
@@ -63,7 +65,8 @@ def _constant_lists(system: System):
         n = len(m)
         # M is diagonal: K and C alone couple DOFs
         linked = [[bool(Kl[i][j] or Cl[i][j]) for j in range(n)] for i in range(n)]
-        found = system.cache["constant-lists"] = (m, Kl, Cl, coupled_groups(linked))
+        real = not any(isinstance(v, complex) for X in (Kl, Cl) for row in X for v in row)
+        found = system.cache["constant-lists"] = (m, Kl, Cl, coupled_groups(linked), real)
     return found
 
 
@@ -134,6 +137,8 @@ class ModalExpansion:
         Input and output DOF indices.
     lists : tuple, optional
         (diag M, K, C) as Python lists (:func:`_constant_lists`), when already made.
+    real : bool, optional
+        Whether K and C are real, when already known.
 
     Attributes
     ----------
@@ -149,14 +154,16 @@ class ModalExpansion:
     #: (bench/frf_grid.py measures the difference).
     BLOCK = 4096
 
-    def __init__(self, M, C, K, groups, in_idx, out_idx, lists=None):
+    def __init__(self, M, C, K, groups, in_idx, out_idx, lists=None, real=None):
         # The matrices are small (a few DOFs per group): the set-up works on Python numbers, with numpy only
         # for the eigen-decomposition and the inverse -- each array call costs more than the arithmetic.
         nout, nin = len(out_idx), len(in_idx)
         self.shape = (nout, nin)
         nio = nout * nin
         m_all, Kl, Cl = lists if lists is not None else (np.diagonal(M).tolist(), K.tolist(), C.tolist())
-        real_system = not any(isinstance(v, complex) for X in (Kl, Cl) for row in X for v in row)
+        if real is None:
+            real = not any(isinstance(v, complex) for X in (Kl, Cl) for row in X for v in row)
+        real_system = real
         pairs, singles = [], []  # (lambda, residues over the nio entries) per pole
         poles = []
         self.ok = True
@@ -381,9 +388,9 @@ def cached_expansion(system: System, in_idx, out_idx, omega=None):
         found = cache[key]
         return found if omega is None else (found, None if found is None else found(omega))
     # the set-up needs only the Python lists (no arrays of M, C, K are made for it)
-    *lists, groups = _constant_lists(system)
+    *lists, groups, real = _constant_lists(system)
     M = C = K = None
-    expansion = ModalExpansion(M, C, K, groups, in_idx, out_idx, lists)
+    expansion = ModalExpansion(M, C, K, groups, in_idx, out_idx, lists, real)
     H = None
     if expansion.ok:
         probe = np.array([0.0, 0.5, 2.0]) * expansion.probe_scale
