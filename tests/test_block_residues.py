@@ -74,7 +74,9 @@ def test_residues_sum_rules():
     lam = np.array(poles)
     scale = np.max(np.abs(R))
     np.testing.assert_allclose(R.sum(axis=0), 0, atol=1e-10 * scale)
-    np.testing.assert_allclose(np.einsum("r,roi->oi", lam, R), np.diag(1 / np.array(m)), atol=1e-9 * scale * np.max(np.abs(lam)))
+    np.testing.assert_allclose(
+        np.einsum("r,roi->oi", lam, R), np.diag(1 / np.array(m)), atol=1e-9 * scale * np.max(np.abs(lam))
+    )
 
 
 def test_repeated_roots_are_refused():
@@ -86,3 +88,23 @@ def test_repeated_roots_are_refused():
 
 def test_non_finite_is_refused():
     assert block_poles_residues([1.0, 1.0], [[np.inf, 0.0], [0.0, 1.0]], [[0.0, 0.0], [0.0, 0.0]]) is None
+
+
+def test_frf_closed_form_equals_state_matrix_path(monkeypatch):
+    """The paper model's FRF with closed-form residues against the geev path and numpy.linalg.solve of D(omega)."""
+    import rbh
+    from rbh.analysis import modal_expansion
+
+    system = rbh.load_machine("paper").system()
+    M, C, K = system.constant_matrices()
+    w = 2 * np.pi * np.linspace(0.0, 300.0, 801)
+    groups = modal_expansion.constant_groups(system)
+    ins, outs = [0, 1, 2, 3], [0, 1, 2, 3]
+    closed = modal_expansion.ModalExpansion(M, C, K, groups, ins, outs)(w)
+    monkeypatch.setattr(modal_expansion, "block_poles_residues", lambda *a: None)
+    via_eig = modal_expansion.ModalExpansion(M, C, K, groups, ins, outs)(w)
+    D = K[None] + 1j * w[:, None, None] * C[None] - w[:, None, None] ** 2 * M[None]
+    ref = np.linalg.inv(D)
+    scale = np.max(np.abs(ref), axis=(1, 2))[:, None, None]
+    assert np.max(np.abs(closed - ref) / scale) < 1e-10
+    assert np.max(np.abs(closed - via_eig) / scale) < 1e-10

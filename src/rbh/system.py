@@ -250,7 +250,8 @@ class Link:
 
 
 #: attributes a System derives and caches; not part of its state (rebuilt where a pickled system lands)
-_DERIVED = ("_constant_mck", "constant_lists", "cache", "dofs", "all_dofs", "is_constant")  # cached on the instance, not state
+# cached on the instance, not state
+_DERIVED = ("_constant_mck", "constant_lists", "cache", "dofs", "all_dofs", "is_constant")
 
 
 @dataclass(frozen=True)
@@ -415,8 +416,10 @@ class System(Travels):
                             out[a + i][b + j] -= v
                             out[b + i][a + j] -= v
         # complex parts that cancel in the sum leave a real matrix (as the links' own constants are stored)
-        K, C = ([[v.real for v in row] for row in X] if kind and not any(v.imag for row in X for v in row) else X
-                for X, kind in ((K, kinds[0]), (C, kinds[1])))
+        K, C = (
+            [[v.real for v in row] for row in X] if kind and not any(v.imag for row in X for v in row) else X
+            for X, kind in ((K, kinds[0]), (C, kinds[1]))
+        )
         return m, C, K
 
     @cached_property

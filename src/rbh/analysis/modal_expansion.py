@@ -12,7 +12,10 @@ form,
 with the poles lambda_r and eigenvectors V of A = [[0, I], [-M^-1 K, -M^-1 C]].
 Each group of DOFs that M, C and K couple (x and y of an isotropic model) is
 decomposed on its own: an FRF of one direction needs only that direction's
-poles, and an output of another group is exactly 0.
+poles, and an output of another group is exactly 0.  A real group of one or
+two DOFs (a direction of the paper model) gets its poles and residues in
+closed form (:mod:`rbh.analysis.block_residues`, R_r = adj D(lambda_r) /
+p'(lambda_r)); the state matrix is decomposed only when that is refused.
 
 The sum is evaluated in real arithmetic (complex division costs several
 times a real one).  A conjugate pair of a real system is one term

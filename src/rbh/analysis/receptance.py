@@ -3,8 +3,9 @@
 * undamped (C = 0, K real symmetric): the real modal sum of
   :mod:`rbh.analysis.undamped` (unbounded exactly at a resonance);
 * constant coefficients: the self-checked modal expansion of
-  :mod:`rbh.analysis.modal_expansion` (poles and residues from one
-  eigen-decomposition per coupled group of DOFs);
+  :mod:`rbh.analysis.modal_expansion` (poles and residues per coupled
+  group of DOFs: in closed form for a real group of one or two DOFs, else
+  from one eigen-decomposition);
 * frequency-dependent coefficients, or an expansion that fails its
   self-check: the direct solve of :mod:`rbh.analysis.direct_frf`.
 
