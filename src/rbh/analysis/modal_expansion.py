@@ -12,7 +12,10 @@ form,
 with the poles lambda_r and eigenvectors V of A = [[0, I], [-M^-1 K, -M^-1 C]].
 Each group of DOFs that M, C and K couple (x and y of an isotropic model) is
 decomposed on its own: an FRF of one direction needs only that direction's
-poles, and an output of another group is exactly 0.
+poles, and an output of another group is exactly 0.  A real group of one or
+two DOFs (a direction of the paper model) gets its poles and residues in
+closed form (:mod:`rbh.analysis.block_residues`, R_r = adj D(lambda_r) /
+p'(lambda_r)); the state matrix is decomposed only when that is refused.
 
 The sum is evaluated in real arithmetic (complex division costs several
 times a real one).  A conjugate pair of a real system is one term
@@ -40,6 +43,7 @@ import numpy as np
 
 from ..system import System, coupled_groups
 from . import compiled
+from .block_residues import block_poles_residues
 
 __all__ = ["ModalExpansion", "SELF_CHECK_RTOL", "cached_expansion"]
 
@@ -51,19 +55,21 @@ _COND_LIMIT = 1e8
 
 
 def _constant_lists(system: System):
-    """(diag M, K, C) of a constant system as Python lists, and the groups of DOFs they couple (cached).
+    """(diag M, K, C) of a constant system as Python lists, the groups of DOFs they couple, and whether K, C are real.
+
+    Cached on the system.
 
     The set-up of the expansion works on Python numbers: for a few DOFs each array call costs more than
     the arithmetic it does.
     """
     found = system.cache.get("constant-lists")
     if found is None:
-        M, C, K = system.constant_matrices()
-        m, Kl, Cl = np.diagonal(M).tolist(), K.tolist(), C.tolist()
+        m, Cl, Kl = system.constant_lists
         n = len(m)
         # M is diagonal: K and C alone couple DOFs
         linked = [[bool(Kl[i][j] or Cl[i][j]) for j in range(n)] for i in range(n)]
-        found = system.cache["constant-lists"] = (m, Kl, Cl, coupled_groups(linked))
+        real = not any(isinstance(v, complex) for X in (Kl, Cl) for row in X for v in row)
+        found = system.cache["constant-lists"] = (m, Kl, Cl, coupled_groups(linked), real)
     return found
 
 
@@ -126,14 +132,16 @@ class ModalExpansion:
 
     Parameters
     ----------
-    M, C, K : ndarray (n, n)
-        Constant matrices (M diagonal; K and C may be complex).
+    M, C, K : ndarray (n, n) or None
+        Constant matrices (M diagonal; K and C may be complex); None when ``lists`` is given.
     groups : list of list of int
         Groups of DOFs that M, C, K couple (:func:`constant_groups`).
     in_idx, out_idx : sequence of int
         Input and output DOF indices.
     lists : tuple, optional
         (diag M, K, C) as Python lists (:func:`_constant_lists`), when already made.
+    real : bool, optional
+        Whether K and C are real, when already known.
 
     Attributes
     ----------
@@ -149,14 +157,16 @@ class ModalExpansion:
     #: (bench/frf_grid.py measures the difference).
     BLOCK = 4096
 
-    def __init__(self, M, C, K, groups, in_idx, out_idx, lists=None):
+    def __init__(self, M, C, K, groups, in_idx, out_idx, lists=None, real=None):
         # The matrices are small (a few DOFs per group): the set-up works on Python numbers, with numpy only
         # for the eigen-decomposition and the inverse -- each array call costs more than the arithmetic.
         nout, nin = len(out_idx), len(in_idx)
         self.shape = (nout, nin)
         nio = nout * nin
-        real_system = not (np.iscomplexobj(K) or np.iscomplexobj(C))
         m_all, Kl, Cl = lists if lists is not None else (np.diagonal(M).tolist(), K.tolist(), C.tolist())
+        if real is None:
+            real = not any(isinstance(v, complex) for X in (Kl, Cl) for row in X for v in row)
+        real_system = real
         pairs, singles = [], []  # (lambda, residues over the nio entries) per pole
         poles = []
         self.ok = True
@@ -168,26 +178,18 @@ class ModalExpansion:
                 continue  # no input in this group, or no output: those entries are exactly 0
             nb = len(g)
             m = [m_all[j] for j in g]
-            A = [[0.0] * (2 * nb) for _ in range(2 * nb)]  # [[0, I], [-M^-1 K, -M^-1 C]]
-            for i, gi in enumerate(g):
-                A[i][nb + i] = 1.0
-                Ki, Ci, mi = Kl[gi], Cl[gi], m[i]
-                for j, gj in enumerate(g):
-                    A[nb + i][j] = -Ki[gj] / mi
-                    A[nb + i][nb + j] = -Ci[gj] / mi
-            found = _eig(np.array(A, dtype=complex if not real_system else float))
-            if found is None:
-                self.ok = False
-                return
-            lam, Vl, Wl = found
-            # conditioning in the 1-norm from the inverse needed anyway (no SVD): within 2n of the 2-norm one;
-            # the self-check judges the result itself
-            cond = max(sum(abs(row[r]) for row in Vl) for r in range(2 * nb)) * max(
-                sum(abs(row[r]) for row in Wl) for r in range(2 * nb)
-            )
-            if not cond < _COND_LIMIT:
-                self.ok = False
-                return
+            closed = None
+            if real_system and nb <= 2:
+                # poles and residues in closed form (no eigen-decomposition); None -> the state matrix below
+                closed = block_poles_residues(m, [[Kl[i][j] for j in g] for i in g], [[Cl[i][j] for j in g] for i in g])
+            if closed is not None:
+                lam, res = closed
+            else:
+                found = self._decompose(m, Kl, Cl, g, real_system)
+                if found is None:
+                    self.ok = False
+                    return
+                lam, res = found
             poles += lam
             self._probe_scale = max(self._probe_scale, max(abs(x) for x in lam))
             tol = 1e-12 * max(max(abs(x) for x in lam), 1.0)
@@ -195,15 +197,15 @@ class ModalExpansion:
             real_roots = [r for r, x in enumerate(lam) if abs(x.imag) <= tol]
             paired = real_system and 2 * len(upper) + len(real_roots) == len(lam)
             for r in upper + real_roots if paired else range(len(lam)):
-                R = [0j] * nio  # R[(row, col)] = V[out, r] W[r, n + in] / m_in
+                lr = lam[r] if not paired or lam[r].imag > tol else complex(lam[r].real, 0.0)
+                R = [0j] * nio  # R[(row, col)]: the residue of H[out, in] at lambda_r
                 for ro, lo in rows:
-                    v = Vl[lo][r]
                     for co, li in cols:
-                        R[ro * nin + co] = v * Wl[r][nb + li] / m[li]
+                        R[ro * nin + co] = res(r, lr, lo, li)
                 if paired and lam[r].imag > tol:
                     pairs.append((lam[r], R))
                 else:
-                    singles.append((complex(lam[r].real, 0.0) if paired else lam[r], R))
+                    singles.append((lr, R))
         self.poles = np.array(poles, dtype=complex)
         self.npair, self.nsingle = npair, ns = len(pairs), len(singles)
         # G: rows of Z -> columns (re, im) of every entry, interleaved so that Z^T G is the complex result
@@ -231,6 +233,37 @@ class ModalExpansion:
             self.alpha2, self.beta = ab[0][:, None], ab[1][:, None]
         # the sums divide by (q - w^2)^2 + (p w)^2 and alpha^2 + (w - beta)^2: zero only for p = 0 or alpha = 0
         self._exact_zero_division = any(lu.real == 0 for lu, _ in pairs) or any(ls.real == 0 for ls, _ in singles)
+
+    @staticmethod
+    def _decompose(m, Kl, Cl, g, real_system):
+        """(poles, residue(r, lam, lo, li)) of group ``g`` from its state matrix; None if refused.
+
+        Refused: LAPACK fails, or the eigenvectors are too ill-conditioned (:data:`_COND_LIMIT`).
+        """
+        nb = len(g)
+        A = [[0.0] * (2 * nb) for _ in range(2 * nb)]  # [[0, I], [-M^-1 K, -M^-1 C]]
+        for i, gi in enumerate(g):
+            A[i][nb + i] = 1.0
+            Ki, Ci, mi = Kl[gi], Cl[gi], m[i]
+            for j, gj in enumerate(g):
+                A[nb + i][j] = -Ki[gj] / mi
+                A[nb + i][nb + j] = -Ci[gj] / mi
+        found = _eig(np.array(A, dtype=complex if not real_system else float))
+        if found is None:
+            return None
+        lam, Vl, Wl = found
+        # conditioning in the 1-norm from the inverse needed anyway (no SVD): within 2n of the 2-norm one;
+        # the self-check judges the result itself
+        cond = max(sum(abs(row[r]) for row in Vl) for r in range(2 * nb)) * max(
+            sum(abs(row[r]) for row in Wl) for r in range(2 * nb)
+        )
+        if not cond < _COND_LIMIT:
+            return None
+
+        def residue(r, lam_r, lo, li):  # V[out, r] W[r, n + in] / m_in
+            return Vl[lo][r] * Wl[r][nb + li] / m[li]
+
+        return lam, residue
 
     @property
     def probe_scale(self) -> float:
@@ -357,9 +390,10 @@ def cached_expansion(system: System, in_idx, out_idx, omega=None):
     if key in cache:
         found = cache[key]
         return found if omega is None else (found, None if found is None else found(omega))
-    M, C, K = system.constant_matrices()
-    *lists, groups = _constant_lists(system)
-    expansion = ModalExpansion(M, C, K, groups, in_idx, out_idx, lists)
+    # the set-up needs only the Python lists (no arrays of M, C, K are made for it)
+    *lists, groups, real = _constant_lists(system)
+    M = C = K = None
+    expansion = ModalExpansion(M, C, K, groups, in_idx, out_idx, lists, real)
     H = None
     if expansion.ok:
         probe = np.array([0.0, 0.5, 2.0]) * expansion.probe_scale
