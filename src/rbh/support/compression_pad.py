@@ -90,6 +90,7 @@ __all__ = [
     "gent_lindley_modulus",
     "pressure_disc",
     "pressure_rectangle",
+    "rectangle_series_bound",
     "shape_factor",
     "thin_layer_modulus",
 ]
@@ -178,6 +179,101 @@ def pressure_disc(G, bulk_compliance, diameter: float, thickness: float) -> np.n
     return 6 * G * S**2 * _g_disc(x)
 
 
+#: terms of the rectangle's end series always summed (m = 1, 3, ..., 2 N0 - 1)
+RECT_MIN_TERMS = 64
+
+
+def _rect_terms(beta_abs_a: np.ndarray) -> np.ndarray:
+    """Per-point length N of the rectangle's end series: 64 + 4 ceil(|beta| a / pi), at most 20 000.
+
+    The rule of each point alone, so that a value does not depend on the
+    frequencies it is evaluated with (see :func:`pressure_rectangle`).
+    """
+    return np.minimum(20000, RECT_MIN_TERMS + 4 * np.ceil(beta_abs_a / math.pi)).astype(np.int64)
+
+
+def rectangle_series_bound(width: float, length: float, n_terms) -> np.ndarray:
+    """Upper bound of the neglected tail of the end series after ``n_terms`` terms, m^2.
+
+    With a <= b the sides and Re beta^2 >= 0 (G/K with a non-negative real
+    part): |gamma_m| >= Re gamma_m >= m pi / a and |tanh z| <= coth(Re z), so
+    each neglected term is at most 16 a^3 coth(pi b / (2 a)) / (b (m pi)^5),
+    and the odd m >= M = 2 N + 1 sum to at most
+    16 a^3 coth(pi b / (2 a)) / (b pi^5) (M^-5 + M^-4 / 8).  Compare with
+    p_mean / eps / (12 G / t^2), the bracket of :func:`pressure_rectangle`
+    (a^2 / 12 at most).
+    """
+    a, b = min(width, length), max(width, length)
+    M = 2.0 * np.asarray(n_terms, dtype=float) + 1.0
+    coth = 1.0 / math.tanh(math.pi * b / (2 * a))
+    return 16 * a**3 * coth / (b * math.pi**5) * (M**-5 + M**-4 / 8)
+
+
+def _end_terms(beta2: np.ndarray, a: float, b: float, m: np.ndarray) -> np.ndarray:
+    """Sum over the odd ``m`` of 16 tanh(gamma_m b / 2) / ((m pi)^2 b gamma_m^3) for each beta2 (nf,)."""
+    c2 = (m * math.pi / a) ** 2
+    g2 = beta2[:, None] + c2[None, :]
+    gam = np.sqrt(g2)
+    # gamma^3 as gamma^2 * gamma: a complex power costs an exp and a log per term
+    inv = (16 / ((m * math.pi) ** 2 * b))[None, :] / (g2 * gam)
+    n_tanh = m.size
+    if np.all(beta2.real >= 0):
+        # Re gamma_m >= m pi / a: where (m pi / a) b / 2 > 20 tanh is 1 in double precision (as _tanh gives)
+        n_tanh = int(np.searchsorted(m * math.pi / a * b / 2, 20.0, side="right"))
+    if n_tanh:
+        inv[:, :n_tanh] *= _tanh(gam[:, :n_tanh] * (b / 2))
+    return inv.sum(axis=1)
+
+
+#: binomial coefficients of (1 + u)^(-3/2), for the expansion of the series' far terms
+_RECT_K = 18
+_RECT_BINOM = np.cumprod(np.concatenate([[1.0], [-(k + 1.5) / (k + 1) for k in range(_RECT_K - 1)]]))
+#: largest |beta a / (pi m)|^2 at which the far terms are expanded (error ~ 4 * 0.1^18 of them)
+_RECT_U_MAX = 0.1
+
+
+def _end_series(beta2: np.ndarray, a: float, b: float, n: np.ndarray) -> np.ndarray:
+    """The end series of :func:`pressure_rectangle` up to m = 2 n - 1 for each beta2 (nf,), n (nf,).
+
+    Near terms are summed as they are; the far ones, where tanh = 1 and
+    u = (beta a / (m pi))^2 is small, are
+    16 a^3 / (pi^5 b) m^-5 (1 + u)^(-3/2), expanded in u so that their sum
+    over m is a polynomial in (beta a / pi)^2 whose coefficients are sums of
+    m^-(5 + 2k) (the same for every frequency of equal n).  The value is the
+    truncated series of today to round-off (~1e-16 of it): only the
+    evaluation is faster (about 10 explicit terms instead of 64+).
+    """
+    U = beta2 * (a / math.pi) ** 2
+    u_max = float(np.max(np.abs(U))) if U.size else 0.0
+    # first expanded m: tanh exactly 1 there and u <= _RECT_U_MAX
+    m0 = max(40 * a / (math.pi * b), math.sqrt(u_max / _RECT_U_MAX), 1.0)
+    m0 = 2 * math.ceil((m0 - 1) / 2) + 1  # odd
+    n_min = int(n.min()) if n.size else 0
+    if U.size == 0 or m0 > 2 * n_min - 1 or np.any(beta2.real < 0):
+        # nothing to expand (or Re beta^2 < 0, outside the expansion's assumptions): every term summed
+        out = np.empty(beta2.shape, dtype=complex)
+        for nt in np.unique(n):
+            sel = n == nt
+            out[sel] = _end_terms(beta2[sel], a, b, 2 * np.arange(int(nt)) + 1.0)
+        return out
+    near = _end_terms(beta2, a, b, np.arange(1.0, m0, 2.0))
+    # sums T_k(n) = sum_{m odd, m0 <= m <= 2 n - 1} m^-(5 + 2k), from the largest m down (round-off)
+    uniq, inverse = np.unique(n, return_inverse=True)
+    m = np.arange(2.0 * int(uniq[-1]) - 1, m0 - 1, -2.0)  # descending
+    inv_m2 = 1.0 / m**2
+    powers = m**-5.0 * np.cumprod(np.concatenate([np.ones((1, m.size)), np.repeat(inv_m2[None, :], _RECT_K - 1, 0)]), 0)
+    csum = np.cumsum(powers, axis=1)  # csum[:, j]: from the largest m down to m[j]
+    # for n < n_max the terms above 2 n - 1 are left out: subtract the partial sum of those
+    top = (2 * int(uniq[-1]) - 1 - (2 * uniq - 1)) // 2  # number of leading entries of m above 2 n - 1
+    coef = csum[:, -1][None, :] - np.where(top[:, None] > 0, csum[:, np.maximum(top - 1, 0)].T, 0.0)
+    coef = coef * _RECT_BINOM[None, :]  # (n unique, K)
+    c = coef[inverse] if uniq.size > 1 else np.broadcast_to(coef[0], (U.size, _RECT_K))
+    far = c[:, -1].astype(complex)
+    for k in range(_RECT_K - 2, -1, -1):  # Horner in U
+        far = far * U + c[:, k]
+    return near + 16 * a**3 / (math.pi**5 * b) * far
+
+
 def pressure_rectangle(G, bulk_compliance, width: float, length: float, thickness: float) -> np.ndarray:
     """Mean thin-layer pressure per unit compressive strain of a bonded w x l rectangle, Pa.
 
@@ -188,6 +284,15 @@ def pressure_rectangle(G, bulk_compliance, width: float, length: float, thicknes
 
     h(z) = 3 (1 - tanh z / z) / z^2.  The first term is the long strip of
     width a; the series (terms ~ m^-5) is the effect of the short ends.
+
+    Notes
+    -----
+    The series is cut after N = 64 + 4 ceil(|beta| a / pi) terms, chosen for
+    each frequency from its own beta (at most 20 000), so that a value is the
+    same whichever frequencies it is evaluated with (to round-off: the far
+    terms are summed by an expansion, see :func:`_end_series`).  The neglected tail is at most
+    :func:`rectangle_series_bound` (2e-10 a^2 for a square at N = 64, i.e.
+    ~6e-9 of the bracket; less for longer sides or larger beta).
     """
     G = np.atleast_1d(np.asarray(G, dtype=complex))
     Kc = np.broadcast_to(np.asarray(bulk_compliance, dtype=complex), G.shape)
@@ -195,11 +300,9 @@ def pressure_rectangle(G, bulk_compliance, width: float, length: float, thicknes
     beta2 = 12 * G * Kc / thickness**2
     beta = np.sqrt(beta2)
     strip = a**2 / 12 * _h(beta * a / 2)
-    n_terms = int(min(20000, 64 + 4 * math.ceil(float(np.max(np.abs(beta))) * a / math.pi)))
-    m = 2 * np.arange(n_terms) + 1.0
-    gam = np.sqrt(beta2[:, None] + (m[None, :] * math.pi / a) ** 2)
-    ends = np.sum(8 / (m * math.pi) ** 2 * 2 * _tanh(gam * b / 2) / (gam**3 * b), axis=1)
-    return 12 * G / thickness**2 * (strip - ends)
+    flat2 = beta2.reshape(-1)
+    ends = _end_series(flat2, a, b, _rect_terms(np.abs(beta.reshape(-1)) * a))
+    return 12 * G / thickness**2 * (strip - ends.reshape(G.shape))
 
 
 def _edge_gradient(shape, G, Kc, width, length, thickness):
