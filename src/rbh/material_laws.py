@@ -153,10 +153,11 @@ class Material:
 
     def moduli(self, omega) -> Moduli:
         """E*, G* and 1/K* at ``omega`` (rad/s), each ndarray (nf,) complex."""
-        E = self.youngs(omega).astype(complex)
+        E = self.youngs(omega).astype(complex, copy=False)
         if self.nu is not None:
-            G = E / (2.0 * (1.0 + self.nu))
-            Kc = 3.0 * (1.0 - 2.0 * self.nu) / E
+            G = E * (0.5 / (1.0 + self.nu))
+            # incompressible: 1/K* = 0 exactly, without a division per point
+            Kc = np.zeros(E.shape, dtype=complex) if self.nu == 0.5 else 3.0 * (1.0 - 2.0 * self.nu) / E
         else:
             K = self.bulk_modulus
             G = 3.0 * K * E / (9.0 * K - E)
@@ -286,9 +287,33 @@ class FractionalZener(Material):
         self._check_elastic()
 
     def _reduced_modulus(self, omega_reduced):
-        # (i w tau)^alpha written with a real power: 0**alpha is 0, not NaN
-        x = (np.abs(omega_reduced) * self.tau) ** self.alpha * np.exp(0.5j * np.pi * self.alpha)
-        return (self.E_0 + self.E_inf * x) / (1.0 + x)
+        return self._modulus(np.abs(omega_reduced) * self.tau)
+
+    def youngs(self, omega) -> np.ndarray:
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        # the shift factor folded into tau: one multiplication per point instead of two
+        return self._modulus(np.abs(omega) * (self.tau * 10.0 ** self.log10_shift()))
+
+    def _modulus(self, wt: np.ndarray) -> np.ndarray:
+        """E* at reduced omega tau = ``wt`` >= 0: E_inf - (E_inf - E_0) / (1 + x), x = (i wt)^alpha.
+
+        Written in real arithmetic (x = r (c + i s), r = wt^alpha = exp(alpha
+        ln wt), real, so that wt = 0 gives 0, not NaN): no complex power or
+        division.
+        """
+        c, s = math.cos(0.5 * math.pi * self.alpha), math.sin(0.5 * math.pi * self.alpha)
+        if self.alpha == 1:
+            r = wt
+        else:
+            with np.errstate(divide="ignore"):  # log 0 = -inf gives r = 0 at rest, as 0**alpha
+                r = np.exp(self.alpha * np.log(wt))  # ~25 % cheaper than a power
+        re = 1.0 + c * r
+        im = s * r
+        scale = (self.E_inf - self.E_0) / (re * re + im * im)
+        out = np.empty(r.shape, dtype=complex)
+        out.real = self.E_inf - scale * re
+        out.imag = scale * im
+        return out
 
     def _sup_modulus_ratio(self, storage_only: bool = False) -> float:
         # |E*|^2 / E' = 1 / J' (J* = 1/E*, itself a fractional Zener law whose storage part falls
@@ -363,22 +388,43 @@ class TabulatedMaterial(Material):
         self._check_elastic()
 
     def _reduced_modulus(self, omega_reduced):
-        f = np.abs(omega_reduced) / (2 * np.pi)
-        outside = (f > self.f_hz[-1] * (1 + 1e-9)) | ((f > 0) & (f < self.f_hz[0] * (1 - 1e-9)))
-        if np.any(outside):
+        return self._modulus(np.log(np.abs(omega_reduced)) - math.log(2 * math.pi))
+
+    def youngs(self, omega) -> np.ndarray:
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        with np.errstate(divide="ignore"):  # ln 0 = -inf: statics, the lowest tabulated value
+            # the shift and 1/(2 pi) as one addition in ln f
+            return self._modulus(np.log(np.abs(omega)) + (self.log10_shift() * math.log(10) - math.log(2 * math.pi)))
+
+    def _modulus(self, ln_f: np.ndarray) -> np.ndarray:
+        """E* at ln(reduced f / Hz) = ``ln_f`` (-inf: 0 Hz)."""
+        ln_t, ln_E = self._ln_table
+        lo, hi = ln_t[0] + math.log1p(-1e-9), ln_t[-1] + math.log1p(1e-9)
+        below = ln_f < lo
+        if ln_f.size and (ln_f.max() > hi or (below.any() and np.isfinite(ln_f[below]).any())):
             # 0 Hz (statics) takes the lowest tabulated value by definition; other frequencies are flagged
             # (one message per material, so that repeated evaluations warn once)
             warnings.warn(
                 f"material {self.name!r}: evaluated at (reduced) frequencies outside its table "
                 f"{self.f_hz[0]:g}-{self.f_hz[-1]:g} Hz; the end values are held there",
                 ValidityWarning,
-                stacklevel=2,
+                stacklevel=3,
             )
-        logf = np.log10(np.clip(f, self.f_hz[0], self.f_hz[-1]))
-        lf = np.log10(self.f_hz)
-        E = 10.0 ** np.interp(logf, lf, np.log10(self.storage_modulus))
-        eta = np.interp(logf, lf, self.loss_factor)
-        return E * (1 + 1j * eta)
+        # linear in log f; np.interp holds the end values outside the table (-inf included)
+        E = np.exp(np.interp(ln_f, ln_t, ln_E))
+        out = np.empty(E.shape, dtype=complex)
+        out.real = E
+        out.imag = E * np.interp(ln_f, ln_t, self.loss_factor)
+        return out
+
+    @property
+    def _ln_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """(ln f_hz, ln E') of the table, computed once (the material is immutable)."""
+        t = self.__dict__.get("_ln_table_value")
+        if t is None:
+            t = (np.log(self.f_hz), np.log(self.storage_modulus))
+            object.__setattr__(self, "_ln_table_value", t)  # frozen dataclass: a cache, not a field
+        return t
 
     def _sup_modulus_ratio(self, storage_only: bool = False) -> float:
         E = self.storage_modulus
