@@ -70,7 +70,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..fields import Fields
-from .compression_pad import _h
+from .compression_pad import _h, _tanh
 from .layer import DEFAULT_ALLOWABLE_STRAIN, Layer, read_layer_common
 
 __all__ = ["Bushing", "LAWS", "end_factor", "from_config", "long_bush_stiffness", "thin_layer_bush_stiffness"]
@@ -119,11 +119,18 @@ def _mu(G, Kc, R, t):
     return np.sqrt(1 / R**2 + 12 * G * Kc / t**2)
 
 
+def _ends(y):
+    """1 - tanh(y) / y = y^2 h(y) / 3, -> y^2 / 3 for y -> 0 (complex, vectorised)."""
+    small = np.abs(y) < 0.05  # as in compression_pad._h: its series there, no cancellation
+    if not small.any():  # the usual case over a frequency grid: no masked copies
+        return 1 - _tanh(y) / y
+    return y * y * _h(y) / 3
+
+
 def end_factor(G, bulk_compliance, inner_radius, thickness, length) -> np.ndarray:
     """1 - tanh(mu L/2) / (mu L/2): the fraction of the long-bush pressure a finite bush keeps."""
     R = inner_radius + thickness / 2
-    y = _mu(np.atleast_1d(np.asarray(G, complex)), np.asarray(bulk_compliance, complex), R, thickness) * length / 2
-    return y**2 * _h(y) / 3
+    return _ends(_mu(np.atleast_1d(np.asarray(G, complex)), np.asarray(bulk_compliance, complex), R, thickness) * length / 2)
 
 
 def thin_layer_bush_stiffness(
@@ -138,10 +145,12 @@ def thin_layer_bush_stiffness(
     Kc = np.asarray(bulk_compliance, dtype=complex)
     R = inner_radius + thickness / 2
     t = thickness
-    mu2 = 1 / R**2 + 12 * G * Kc / t**2
-    ends = 1.0 if infinite else end_factor(G, Kc, inner_radius, t, length)
-    pressure = (1 - 2 * G * Kc / 3) * 12 * G / (t**3 * mu2) * ends
-    return np.pi * R * length * (pressure + 3 * G / t)
+    GK = G * Kc  # G / K, used three times
+    mu2 = 1 / R**2 + (12 / t**2) * GK
+    # mu computed once (end_factor would take the square root again)
+    ends = 1.0 if infinite else _ends(np.sqrt(mu2) * (length / 2))
+    pressure = (1 - (2 / 3) * GK) * (12 / t**3) * G / mu2 * ends
+    return (np.pi * R * length) * (pressure + (3 / t) * G)
 
 
 @dataclass(frozen=True)
