@@ -168,3 +168,19 @@ def test_rectangle_series_truncation_is_within_its_stated_bound():
         assert err <= bound[i] * 1.01 + 1e-16 * abs(bracket)
     # the bound is not vacuous: at N = 64 it is below 1e-8 of the square's bracket (0.0351 a^2)
     assert rectangle_series_bound(a, a, 64) < 1e-8 * 0.0351 * a**2
+
+
+def test_tanh_matches_numpy_on_and_off_its_fast_path():
+    from rbh.support.compression_pad import _tanh
+
+    r = np.geomspace(1e-6, 800, 3000)
+    # phases up to 1.2 rad (the layers' arguments, square roots of moduli ratios, stay below ~0.2); near the
+    # imaginary axis tanh itself is ill-conditioned (~eps |z|) and any two evaluations differ by that
+    for phase in (0.0, 0.4, 0.8, 1.2):
+        z = r * np.exp(1j * phase)
+        big = np.abs(z.real) > 20
+        ref = np.where(big, 1.0 + 0j, np.tanh(np.where(big, 0, z)))
+        fast = z[np.abs(z) >= 0.5]  # one call on the fast path only
+        assert _rel(_tanh(fast), ref[np.abs(z) >= 0.5]) < 1e-14
+        assert _rel(_tanh(z), ref) < 1e-14
+    assert _rel(_tanh(-z), -ref) < 1e-14  # Re z < 0: the general path
