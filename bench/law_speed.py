@@ -100,7 +100,9 @@ def main(sizes=(2_000, 200_000)):
         f"law evaluation over frequency; numpy {np.__version__}; load average {os.getloadavg()[0]:.1f} on "
         f"{os.cpu_count()} cores; best CPU time, previous and current code alternating in one process"
     )
-    print(f"{'points':>8} {'law':<40} {'previous ns/pt':>15} {'current ns/pt':>14} {'speed-up':>9} {'max rel diff':>13}")
+    print(
+        f"{'points':>8} {'law':<40} {'previous ns/pt':>15} {'current ns/pt':>14} {'speed-up':>9} {'max rel diff':>13}"
+    )
     status = 0
     for npts in sizes:
         w = 2 * np.pi * np.linspace(0, 200, npts)
@@ -112,7 +114,9 @@ def main(sizes=(2_000, 200_000)):
                 a, b = np.asarray(old()), np.asarray(new())
                 diff = float(np.max(np.abs(a - b) / np.abs(a)))
                 status |= diff > 1e-8  # the rectangle: the previous grid-wide series length differs by ~1e-9
-                print(f"{n:>8} {name:<40} {t_old / n * 1e9:>15.1f} {t_new / n * 1e9:>14.1f} {t_old / t_new:>8.1f}x {diff:>13.1e}")
+                print(
+                    f"{n:>8} {name:<40} {t_old / n * 1e9:>15.1f} {t_new / n * 1e9:>14.1f} {t_old / t_new:>8.1f}x {diff:>13.1e}"
+                )
     return int(status)
 
 

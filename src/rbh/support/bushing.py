@@ -130,7 +130,9 @@ def _ends(y):
 def end_factor(G, bulk_compliance, inner_radius, thickness, length) -> np.ndarray:
     """1 - tanh(mu L/2) / (mu L/2): the fraction of the long-bush pressure a finite bush keeps."""
     R = inner_radius + thickness / 2
-    return _ends(_mu(np.atleast_1d(np.asarray(G, complex)), np.asarray(bulk_compliance, complex), R, thickness) * length / 2)
+    return _ends(
+        _mu(np.atleast_1d(np.asarray(G, complex)), np.asarray(bulk_compliance, complex), R, thickness) * length / 2
+    )
 
 
 def thin_layer_bush_stiffness(
