@@ -70,6 +70,7 @@ A. N. Gent (ed.), Engineering with Rubber: How to Design Rubber Components,
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -233,8 +234,26 @@ def _end_terms(beta2: np.ndarray, a: float, b: float, m: np.ndarray) -> np.ndarr
 #: binomial coefficients of (1 + u)^(-3/2), for the expansion of the series' far terms
 _RECT_K = 18
 _RECT_BINOM = np.cumprod(np.concatenate([[1.0], [-(k + 1.5) / (k + 1) for k in range(_RECT_K - 1)]]))
+#: up to this many frequencies the series is summed term by term (cheaper than the expansion's set-up)
+_RECT_SMALL = 8
 #: largest |beta a / (pi m)|^2 at which the far terms are expanded (error ~ 4 * 0.1^18 of them)
 _RECT_U_MAX = 0.1
+
+
+@functools.lru_cache(maxsize=64)
+def _far_sums(m0: int, n_max: int) -> np.ndarray:
+    """Partial sums of m^-(5 + 2k) over odd m from 2 n_max - 1 down to m0: (K, terms), read-only.
+
+    Column j sums the m from the largest down to the j-th (descending, for
+    round-off); kept because a modal iteration asks for one frequency at a
+    time with the same (m0, n).
+    """
+    m = np.arange(2.0 * n_max - 1, m0 - 1, -2.0)  # descending
+    inv_m2 = 1.0 / m**2
+    powers = m**-5.0 * np.cumprod(np.concatenate([np.ones((1, m.size)), np.repeat(inv_m2[None, :], _RECT_K - 1, 0)]), 0)
+    csum = np.cumsum(powers, axis=1)
+    csum.flags.writeable = False
+    return csum
 
 
 def _end_series(beta2: np.ndarray, a: float, b: float, n: np.ndarray) -> np.ndarray:
@@ -248,31 +267,36 @@ def _end_series(beta2: np.ndarray, a: float, b: float, n: np.ndarray) -> np.ndar
     truncated series of today to round-off (~1e-16 of it): only the
     evaluation is faster (about 10 explicit terms instead of 64+).
     """
+    if beta2.size == 0:
+        return np.zeros(0, dtype=complex)
+    n_min, n_max = int(n.min()), int(n.max())
+    if beta2.size <= _RECT_SMALL and n_min == n_max:
+        # a few frequencies (a modal iteration): the expansion's fixed cost exceeds its gain
+        return _end_terms(beta2, a, b, 2 * np.arange(n_min) + 1.0)
     U = beta2 * (a / math.pi) ** 2
-    u_max = float(np.max(np.abs(U))) if U.size else 0.0
+    u_max = float(np.max(np.abs(U)))
     # first expanded m: tanh exactly 1 there and u <= _RECT_U_MAX
     m0 = max(40 * a / (math.pi * b), math.sqrt(u_max / _RECT_U_MAX), 1.0)
     m0 = 2 * math.ceil((m0 - 1) / 2) + 1  # odd
-    n_min = int(n.min()) if n.size else 0
-    if U.size == 0 or m0 > 2 * n_min - 1 or np.any(beta2.real < 0):
-        # nothing to expand (or Re beta^2 < 0, outside the expansion's assumptions): every term summed
+    if beta2.size <= _RECT_SMALL or m0 > 2 * n_min - 1 or np.any(beta2.real < 0):
+        # a few frequencies, nothing to expand, or Re beta^2 < 0 (outside the expansion's
+        # assumptions): every term summed
         out = np.empty(beta2.shape, dtype=complex)
         for nt in np.unique(n):
             sel = n == nt
             out[sel] = _end_terms(beta2[sel], a, b, 2 * np.arange(int(nt)) + 1.0)
         return out
     near = _end_terms(beta2, a, b, np.arange(1.0, m0, 2.0))
-    # sums T_k(n) = sum_{m odd, m0 <= m <= 2 n - 1} m^-(5 + 2k), from the largest m down (round-off)
-    uniq, inverse = np.unique(n, return_inverse=True)
-    m = np.arange(2.0 * int(uniq[-1]) - 1, m0 - 1, -2.0)  # descending
-    inv_m2 = 1.0 / m**2
-    powers = m**-5.0 * np.cumprod(np.concatenate([np.ones((1, m.size)), np.repeat(inv_m2[None, :], _RECT_K - 1, 0)]), 0)
-    csum = np.cumsum(powers, axis=1)  # csum[:, j]: from the largest m down to m[j]
+    if n_min == n_max:  # the usual case: one series length, no unique/inverse needed
+        uniq, inverse = n[:1], None
+    else:
+        uniq, inverse = np.unique(n, return_inverse=True)
+    csum = _far_sums(m0, int(uniq[-1]))
     # for n < n_max the terms above 2 n - 1 are left out: subtract the partial sum of those
     top = (2 * int(uniq[-1]) - 1 - (2 * uniq - 1)) // 2  # number of leading entries of m above 2 n - 1
     coef = csum[:, -1][None, :] - np.where(top[:, None] > 0, csum[:, np.maximum(top - 1, 0)].T, 0.0)
     coef = coef * _RECT_BINOM[None, :]  # (n unique, K)
-    c = coef[inverse] if uniq.size > 1 else np.broadcast_to(coef[0], (U.size, _RECT_K))
+    c = coef[inverse] if inverse is not None else np.broadcast_to(coef[0], (U.size, _RECT_K))
     far = c[:, -1].astype(complex)
     for k in range(_RECT_K - 2, -1, -1):  # Horner in U
         far = far * U + c[:, k]
