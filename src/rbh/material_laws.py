@@ -292,27 +292,38 @@ class FractionalZener(Material):
     def youngs(self, omega) -> np.ndarray:
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         # the shift factor folded into tau: one multiplication per point instead of two
-        return self._modulus(np.abs(omega) * (self.tau * 10.0 ** self.log10_shift()))
+        wt = np.abs(omega)
+        wt *= self.tau * 10.0 ** self.log10_shift()
+        return self._modulus(wt)
 
     def _modulus(self, wt: np.ndarray) -> np.ndarray:
         """E* at reduced omega tau = ``wt`` >= 0: E_inf - (E_inf - E_0) / (1 + x), x = (i wt)^alpha.
+
+        ``wt`` (float ndarray) is overwritten: callers pass a temporary of their own.
 
         Written in real arithmetic (x = r (c + i s), r = wt^alpha = exp(alpha
         ln wt), real, so that wt = 0 gives 0, not NaN): no complex power or
         division.
         """
         c, s = math.cos(0.5 * math.pi * self.alpha), math.sin(0.5 * math.pi * self.alpha)
-        if self.alpha == 1:
-            r = wt
-        else:
-            with np.errstate(divide="ignore"):  # log 0 = -inf gives r = 0 at rest, as 0**alpha
-                r = np.exp(self.alpha * np.log(wt))  # ~25 % cheaper than a power
-        re = 1.0 + c * r
-        im = s * r
-        scale = (self.E_inf - self.E_0) / (re * re + im * im)
+        r = wt  # the caller's temporary, worked on in place (each pass is a memory sweep)
+        if self.alpha != 1:
+            with np.errstate(divide="ignore"):  # ln 0 = -inf gives r = 0 at rest, as 0**alpha
+                np.log(r, out=r)
+            r *= self.alpha
+            np.exp(r, out=r)  # cheaper than a power
+        # |1 + x|^2 = 1 + 2 c r + r^2 (c >= 0 for alpha <= 1: no cancellation)
+        scale = r + 2 * c
+        scale *= r
+        scale += 1
+        np.divide(self.E_inf - self.E_0, scale, out=scale)
         out = np.empty(r.shape, dtype=complex)
-        out.real = self.E_inf - scale * re
-        out.imag = scale * im
+        np.multiply(r, c, out=out.real)
+        out.real += 1
+        out.real *= scale
+        np.subtract(self.E_inf, out.real, out=out.real)
+        np.multiply(r, s, out=out.imag)
+        out.imag *= scale
         return out
 
     def _sup_modulus_ratio(self, storage_only: bool = False) -> float:
