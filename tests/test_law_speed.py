@@ -184,3 +184,18 @@ def test_tanh_matches_numpy_on_and_off_its_fast_path():
         assert _rel(_tanh(fast), ref[np.abs(z) >= 0.5]) < 1e-14
         assert _rel(_tanh(z), ref) < 1e-14
     assert _rel(_tanh(-z), -ref) < 1e-14  # Re z < 0: the general path
+
+
+def test_table_cache_is_left_out_of_pickles():
+    import pickle
+
+    m = load_material("pu-shore-90a-dma-typical")
+    before = pickle.dumps(m)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        e = m.youngs(2 * np.pi * np.array([1.0, 10.0]))
+    assert pickle.dumps(m) == before
+    back = pickle.loads(before)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert np.array_equal(back.youngs(2 * np.pi * np.array([1.0, 10.0])), e)

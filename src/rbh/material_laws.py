@@ -437,6 +437,12 @@ class TabulatedMaterial(Material):
             object.__setattr__(self, "_ln_table_value", t)  # frozen dataclass: a cache, not a field
         return t
 
+    def __getstate__(self):
+        # the cache is derived: pickles and saved states stay the same whether or not it was filled
+        state = dict(self.__dict__)
+        state.pop("_ln_table_value", None)
+        return state
+
     def _sup_modulus_ratio(self, storage_only: bool = False) -> float:
         E = self.storage_modulus
         if storage_only:
