@@ -199,3 +199,11 @@ def test_table_cache_is_left_out_of_pickles():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         assert np.array_equal(back.youngs(2 * np.pi * np.array([1.0, 10.0])), e)
+
+
+def test_rectangle_refuses_non_finite_moduli_and_takes_empty_grids():
+    from rbh.errors import InputError
+
+    with pytest.raises(InputError):
+        pressure_rectangle(np.array([np.nan + 0j, 2e7]), 4e-10, 0.05, 0.05, 0.002)
+    assert pressure_rectangle(np.array([], dtype=complex), np.array([], dtype=complex), 0.05, 0.05, 0.002).size == 0

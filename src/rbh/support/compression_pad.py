@@ -195,6 +195,8 @@ def _rect_terms(beta_abs_a: np.ndarray) -> np.ndarray:
     The rule of each point alone, so that a value does not depend on the
     frequencies it is evaluated with (see :func:`pressure_rectangle`).
     """
+    if not np.all(np.isfinite(beta_abs_a)):
+        raise InputError("support.material", "non-finite moduli", "finite complex moduli G*, 1/K* at every frequency")
     return np.minimum(20000, RECT_MIN_TERMS + 4 * np.ceil(beta_abs_a / math.pi)).astype(np.int64)
 
 
