@@ -70,6 +70,7 @@ A. N. Gent (ed.), Engineering with Rubber: How to Design Rubber Components,
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -90,6 +91,7 @@ __all__ = [
     "gent_lindley_modulus",
     "pressure_disc",
     "pressure_rectangle",
+    "rectangle_series_bound",
     "shape_factor",
     "thin_layer_modulus",
 ]
@@ -123,6 +125,11 @@ def _h(z):
 def _tanh(z):
     """tanh of complex z without overflow for large |Re z|."""
     z = np.asarray(z, dtype=complex)
+    if z.size and z.real.min() >= 0 and (z.real**2 + z.imag**2).min() >= 0.25:
+        # (1 - e) / (1 + e), e = exp(-2 z): about half the cost of numpy's complex tanh, |e| <= 1 (no overflow),
+        # and 1 - e keeps its relative accuracy for |z| >= 1/2 (within a few 1e-16 of np.tanh)
+        e = np.exp(-2 * z)
+        return (1 - e) / (1 + e)
     big = np.abs(z.real) > 20
     if not big.any():
         return np.tanh(z)
@@ -178,6 +185,126 @@ def pressure_disc(G, bulk_compliance, diameter: float, thickness: float) -> np.n
     return 6 * G * S**2 * _g_disc(x)
 
 
+#: terms of the rectangle's end series always summed (m = 1, 3, ..., 2 N0 - 1)
+RECT_MIN_TERMS = 64
+
+
+def _rect_terms(beta_abs_a: np.ndarray) -> np.ndarray:
+    """Per-point length N of the rectangle's end series: 64 + 4 ceil(|beta| a / pi), at most 20 000.
+
+    The rule of each point alone, so that a value does not depend on the
+    frequencies it is evaluated with (see :func:`pressure_rectangle`).
+    """
+    if not np.all(np.isfinite(beta_abs_a)):
+        raise InputError("support.material", "non-finite moduli", "finite complex moduli G*, 1/K* at every frequency")
+    return np.minimum(20000, RECT_MIN_TERMS + 4 * np.ceil(beta_abs_a / math.pi)).astype(np.int64)
+
+
+def rectangle_series_bound(width: float, length: float, n_terms) -> np.ndarray:
+    """Upper bound of the neglected tail of the end series after ``n_terms`` terms, m^2.
+
+    With a <= b the sides and Re beta^2 >= 0 (G/K with a non-negative real
+    part): |gamma_m| >= Re gamma_m >= m pi / a and |tanh z| <= coth(Re z), so
+    each neglected term is at most 16 a^3 coth(pi b / (2 a)) / (b (m pi)^5),
+    and the odd m >= M = 2 N + 1 sum to at most
+    16 a^3 coth(pi b / (2 a)) / (b pi^5) (M^-5 + M^-4 / 8).  Compare with
+    p_mean / eps / (12 G / t^2), the bracket of :func:`pressure_rectangle`
+    (a^2 / 12 at most).
+    """
+    a, b = min(width, length), max(width, length)
+    M = 2.0 * np.asarray(n_terms, dtype=float) + 1.0
+    coth = 1.0 / math.tanh(math.pi * b / (2 * a))
+    return 16 * a**3 * coth / (b * math.pi**5) * (M**-5 + M**-4 / 8)
+
+
+def _end_terms(beta2: np.ndarray, a: float, b: float, m: np.ndarray) -> np.ndarray:
+    """Sum over the odd ``m`` of 16 tanh(gamma_m b / 2) / ((m pi)^2 b gamma_m^3) for each beta2 (nf,)."""
+    c2 = (m * math.pi / a) ** 2
+    g2 = beta2[:, None] + c2[None, :]
+    gam = np.sqrt(g2)
+    # gamma^3 as gamma^2 * gamma: a complex power costs an exp and a log per term
+    inv = (16 / ((m * math.pi) ** 2 * b))[None, :] / (g2 * gam)
+    n_tanh = m.size
+    if np.all(beta2.real >= 0):
+        # Re gamma_m >= m pi / a: where (m pi / a) b / 2 > 20 tanh is 1 in double precision (as _tanh gives)
+        n_tanh = int(np.searchsorted(m * math.pi / a * b / 2, 20.0, side="right"))
+    if n_tanh:
+        inv[:, :n_tanh] *= _tanh(gam[:, :n_tanh] * (b / 2))
+    return inv.sum(axis=1)
+
+
+#: binomial coefficients of (1 + u)^(-3/2), for the expansion of the series' far terms
+_RECT_K = 18
+_RECT_BINOM = np.cumprod(np.concatenate([[1.0], [-(k + 1.5) / (k + 1) for k in range(_RECT_K - 1)]]))
+#: up to this many frequencies the series is summed term by term (cheaper than the expansion's set-up)
+_RECT_SMALL = 8
+#: largest |beta a / (pi m)|^2 at which the far terms are expanded (error ~ 4 * 0.1^18 of them)
+_RECT_U_MAX = 0.1
+
+
+@functools.lru_cache(maxsize=64)
+def _far_sums(m0: int, n_max: int) -> np.ndarray:
+    """Partial sums of m^-(5 + 2k) over odd m from 2 n_max - 1 down to m0: (K, terms), read-only.
+
+    Column j sums the m from the largest down to the j-th (descending, for
+    round-off); kept because a modal iteration asks for one frequency at a
+    time with the same (m0, n).
+    """
+    m = np.arange(2.0 * n_max - 1, m0 - 1, -2.0)  # descending
+    inv_m2 = 1.0 / m**2
+    powers = m**-5.0 * np.cumprod(np.concatenate([np.ones((1, m.size)), np.repeat(inv_m2[None, :], _RECT_K - 1, 0)]), 0)
+    csum = np.cumsum(powers, axis=1)
+    csum.flags.writeable = False
+    return csum
+
+
+def _end_series(beta2: np.ndarray, a: float, b: float, n: np.ndarray) -> np.ndarray:
+    """The end series of :func:`pressure_rectangle` up to m = 2 n - 1 for each beta2 (nf,), n (nf,).
+
+    Near terms are summed as they are; the far ones, where tanh = 1 and
+    u = (beta a / (m pi))^2 is small, are
+    16 a^3 / (pi^5 b) m^-5 (1 + u)^(-3/2), expanded in u so that their sum
+    over m is a polynomial in (beta a / pi)^2 whose coefficients are sums of
+    m^-(5 + 2k) (the same for every frequency of equal n).  The value is the
+    truncated series of today to round-off (~1e-16 of it): only the
+    evaluation is faster (about 10 explicit terms instead of 64+).
+    """
+    if beta2.size == 0:
+        return np.zeros(0, dtype=complex)
+    n_min, n_max = int(n.min()), int(n.max())
+    if beta2.size <= _RECT_SMALL and n_min == n_max:
+        # a few frequencies (a modal iteration): the expansion's fixed cost exceeds its gain
+        return _end_terms(beta2, a, b, 2 * np.arange(n_min) + 1.0)
+    U = beta2 * (a / math.pi) ** 2
+    u_max = float(np.max(np.abs(U)))
+    # first expanded m: tanh exactly 1 there and u <= _RECT_U_MAX
+    m0 = max(40 * a / (math.pi * b), math.sqrt(u_max / _RECT_U_MAX), 1.0)
+    m0 = 2 * math.ceil((m0 - 1) / 2) + 1  # odd
+    if beta2.size <= _RECT_SMALL or m0 > 2 * n_min - 1 or np.any(beta2.real < 0):
+        # a few frequencies, nothing to expand, or Re beta^2 < 0 (outside the expansion's
+        # assumptions): every term summed
+        out = np.empty(beta2.shape, dtype=complex)
+        for nt in np.unique(n):
+            sel = n == nt
+            out[sel] = _end_terms(beta2[sel], a, b, 2 * np.arange(int(nt)) + 1.0)
+        return out
+    near = _end_terms(beta2, a, b, np.arange(1.0, m0, 2.0))
+    if n_min == n_max:  # the usual case: one series length, no unique/inverse needed
+        uniq, inverse = n[:1], None
+    else:
+        uniq, inverse = np.unique(n, return_inverse=True)
+    csum = _far_sums(m0, int(uniq[-1]))
+    # for n < n_max the terms above 2 n - 1 are left out: subtract the partial sum of those
+    top = (2 * int(uniq[-1]) - 1 - (2 * uniq - 1)) // 2  # number of leading entries of m above 2 n - 1
+    coef = csum[:, -1][None, :] - np.where(top[:, None] > 0, csum[:, np.maximum(top - 1, 0)].T, 0.0)
+    coef = coef * _RECT_BINOM[None, :]  # (n unique, K)
+    c = coef[inverse] if inverse is not None else np.broadcast_to(coef[0], (U.size, _RECT_K))
+    far = c[:, -1].astype(complex)
+    for k in range(_RECT_K - 2, -1, -1):  # Horner in U
+        far = far * U + c[:, k]
+    return near + 16 * a**3 / (math.pi**5 * b) * far
+
+
 def pressure_rectangle(G, bulk_compliance, width: float, length: float, thickness: float) -> np.ndarray:
     """Mean thin-layer pressure per unit compressive strain of a bonded w x l rectangle, Pa.
 
@@ -188,6 +315,15 @@ def pressure_rectangle(G, bulk_compliance, width: float, length: float, thicknes
 
     h(z) = 3 (1 - tanh z / z) / z^2.  The first term is the long strip of
     width a; the series (terms ~ m^-5) is the effect of the short ends.
+
+    Notes
+    -----
+    The series is cut after N = 64 + 4 ceil(|beta| a / pi) terms, chosen for
+    each frequency from its own beta (at most 20 000), so that a value is the
+    same whichever frequencies it is evaluated with (to round-off: the far
+    terms are summed by an expansion, see :func:`_end_series`).  The neglected tail is at most
+    :func:`rectangle_series_bound` (2e-10 a^2 for a square at N = 64, i.e.
+    ~6e-9 of the bracket; less for longer sides or larger beta).
     """
     G = np.atleast_1d(np.asarray(G, dtype=complex))
     Kc = np.broadcast_to(np.asarray(bulk_compliance, dtype=complex), G.shape)
@@ -195,11 +331,9 @@ def pressure_rectangle(G, bulk_compliance, width: float, length: float, thicknes
     beta2 = 12 * G * Kc / thickness**2
     beta = np.sqrt(beta2)
     strip = a**2 / 12 * _h(beta * a / 2)
-    n_terms = int(min(20000, 64 + 4 * math.ceil(float(np.max(np.abs(beta))) * a / math.pi)))
-    m = 2 * np.arange(n_terms) + 1.0
-    gam = np.sqrt(beta2[:, None] + (m[None, :] * math.pi / a) ** 2)
-    ends = np.sum(8 / (m * math.pi) ** 2 * 2 * _tanh(gam * b / 2) / (gam**3 * b), axis=1)
-    return 12 * G / thickness**2 * (strip - ends)
+    flat2 = beta2.reshape(-1)
+    ends = _end_series(flat2, a, b, _rect_terms(np.abs(beta.reshape(-1)) * a))
+    return 12 * G / thickness**2 * (strip - ends.reshape(G.shape))
 
 
 def _edge_gradient(shape, G, Kc, width, length, thickness):
