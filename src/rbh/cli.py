@@ -184,7 +184,6 @@ def _main(argv) -> int:
 
 def _run(args, command_parser) -> int:
     from .outputs import transaction
-
     from .plausibility import forget_bare_numbers
 
     forget_bare_numbers()  # the notes of one command run are about that run's input only
