@@ -29,6 +29,11 @@ def test_library_field_names_map_to_the_command_options():
     assert cli.option_field("speed_hz", _parser("speed")) == "--speed"
     assert cli.option_field("override", _parser("static")) == "--set"
     assert cli.option_field("t_end", _parser("transient")) == "--t-end"
+    # a parameter named in an error's text, too (the nonlinear simulation's missing forcing frequency)
+    from rbh.commands.common import option_text
+
+    assert option_text("Hz (or `forcing_frequency_hz`)", _parser("simulate")) == "Hz (or --forcing-frequency)"
+    assert option_text("Hz (or `forcing_frequency_hz`)", _parser("modal")) == "Hz (or forcing_frequency_hz)"
     # configuration keys and names without an option stay as they are
     assert cli.option_field("support.thickness", _parser("static")) == "support.thickness"
     assert cli.option_field("f_hz", _parser("frf")) == "f_hz"
@@ -48,12 +53,7 @@ def test_the_library_names_python_parameters():
 
 
 #: modules another change owns now, whose messages still name a CLI flag (listed, to be cleaned up there)
-OWNED_ELSEWHERE = {
-    "nonlinear/transient.py",  # "(or --forcing-frequency)"
-    "nonlinear/modes.py",  # warnings "raise --harmonics"
-    "nonlinear/parameter.py",
-    "nonlinear/response.py",
-}
+OWNED_ELSEWHERE: set[str] = set()
 
 _FLAG = re.compile(r"(?<![\w-])--[a-z][\w-]*")
 

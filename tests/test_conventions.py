@@ -250,7 +250,7 @@ def test_thermal_without_unbalance_points_to_the_amplitude(capsys):
 
 # ----------------------------------------------------------------- warning kinds
 #: modules another change owns now; their warnings still use the base class (listed in the report)
-WARN_ELSEWHERE = ("nonlinear/",)
+WARN_ELSEWHERE: tuple[str, ...] = ()
 
 
 def _warn_categories():

@@ -167,6 +167,7 @@ PARAMETER_OPTIONS = {
     "mapping": "--map",
     "override": "--set",
     "overrides": "--set",
+    "forcing_frequency_hz": "--forcing-frequency",
 }
 
 

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..errors import InputError, RbhWarning
+from ..errors import InputError, NumericalWarning
 from ..progress import Progress
 from ..results import Result, finish_plot, plot_axes
 from ..units import DIMENSIONS, parse_quantity
@@ -481,7 +481,9 @@ def _start(prob: ParameterProblem, p0: float, model, x_ref, f_ref):
         try:
             X0 = hb.linear_guess(a * w, q0, Kt0)
             with warnings.catch_warnings():
-                warnings.filterwarnings("ignore", message="harmonic-balance continuation stopped", category=RbhWarning)
+                warnings.filterwarnings(
+                    "ignore", message="harmonic-balance continuation stopped", category=NumericalWarning
+                )
                 br = continue_branch(hb, X0, a * w, w, x_ref=x_ref, f_ref=f_ref, max_points=2000)
             if br.omega[-1] == w:
                 return br.X[-1]
@@ -557,7 +559,7 @@ def parameter_response(
     if prob.interpolation_error > 1e-6:
         warnings.warn(
             f"the model's dependence on {key} is interpolated with a relative error {prob.interpolation_error:.2g}",
-            RbhWarning,
+            NumericalWarning,
         )
     m0 = prob.model_at(lo)
     q0 = m0.static_equilibrium(m0.mode)
@@ -573,7 +575,9 @@ def parameter_response(
         except NewtonFailure as exc:
             raise InputError("frequency", f_hz, f"a frequency where the harmonic balance converges ({exc})") from None
         with warnings.catch_warnings():  # its messages speak of Hz; the stop is reported below in the parameter
-            warnings.filterwarnings("ignore", message="harmonic-balance continuation stopped", category=RbhWarning)
+            warnings.filterwarnings(
+                "ignore", message="harmonic-balance continuation stopped", category=NumericalWarning
+            )
             return continue_branch(
                 prob,
                 X0,
@@ -621,18 +625,20 @@ def parameter_response(
     if hc.get("points_checked") and hc["max_relative_change"] > H_TOLERANCE:
         warnings.warn(
             f"harmonic balance not converged in H: the peak amplitudes change by "
-            f"{100 * hc['max_relative_change']:.2g} % from H = {H} to {hc['H_check']}; raise --harmonics",
-            RbhWarning,
+            f"{100 * hc['max_relative_change']:.2g} % from H = {H} to {hc['H_check']}; raise the number of harmonics",
+            NumericalWarning,
         )
     if not hc.get("labels_agree", True):
         warnings.warn(
             f"harmonic balance not converged in H: stability labels differ from H = {H} to {hc['H_check']} at "
             f"{key} = " + ", ".join(f"{v:.6g}" for v in hc["label_differences_at_value"]) + f" {unit}; "
-            "raise --harmonics",
-            RbhWarning,
+            "raise the number of harmonics",
+            NumericalWarning,
         )
     if not reached:
-        warnings.warn(f"parameter continuation did not reach {key} = {hi:g} {unit}: {cont['stopped']}", RbhWarning)
+        warnings.warn(
+            f"parameter continuation did not reach {key} = {hi:g} {unit}: {cont['stopped']}", NumericalWarning
+        )
     crossing = []
     if branch_points:
         crossing = _crossing_branches(prob, branch, flags, key, unit, f_hz, H, m0, shooting, max_points, step, lo, hi)
@@ -771,11 +777,14 @@ def _crossing_branches(prob, branch, flags, key, unit, f_hz, H, m0, shooting, ma
             continue
         try:
             with warnings.catch_warnings():
-                warnings.filterwarnings("ignore", message="harmonic-balance continuation stopped", category=RbhWarning)
+                warnings.filterwarnings(
+                    "ignore", message="harmonic-balance continuation stopped", category=NumericalWarning
+                )
                 b = switch_branch(prob, branch, i, min(lo, hi), max(lo, hi), max_points=max_points, h_max=step)
         except NewtonFailure as exc:
             warnings.warn(
-                f"no branch followed from the branch point at {key} = {branch.omega[i]:.6g} {unit}: {exc}", RbhWarning
+                f"no branch followed from the branch point at {key} = {branch.omega[i]:.6g} {unit}: {exc}",
+                NumericalWarning,
             )
             continue
         # two branch points joined by one crossing branch give it twice: keep it once
@@ -841,7 +850,7 @@ def _aliasing_adapted(prob, run, n_time):
         warnings.warn(
             f"AFT aliasing: the nonlinear force's harmonics change by {checks[-1]['relative_change']:.2g} "
             f"(relative) from {prob.n_time} to {2 * prob.n_time} time samples; raise [nonlinear] time_samples",
-            RbhWarning,
+            NumericalWarning,
         )
     return branch, checks
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError, RbhWarning
+from ..errors import InputError, NumericalWarning
 from ..progress import Progress
 from ..results import Result, finish_plot, plot_axes
 from .continuation import Branch, continue_branch, corrector, refine_fold
@@ -602,13 +602,13 @@ def frequency_response(
             f"AFT aliasing: the nonlinear force's harmonics change by "
             f"{alias_checks[-1]['relative_change']:.2g} (relative) from {hb.n_time} to "
             f"{2 * hb.n_time} time samples; raise [nonlinear] time_samples",
-            RbhWarning,
+            NumericalWarning,
         )
     branch.extra["aliasing"] = alias_checks
     reached = branch.stopped == "reached the end frequency"
     branch.extra["reached_end"] = reached
     if not reached:
-        warnings.warn(f"harmonic-balance continuation did not reach {fmax:g} Hz: {branch.stopped}", RbhWarning)
+        warnings.warn(f"harmonic-balance continuation did not reach {fmax:g} Hz: {branch.stopped}", NumericalWarning)
     return _assemble(
         model, hb, branch, mode, t_start, H2, n_checks, stability_steps, bar, shooting=shooting, refine=refine
     )
@@ -661,16 +661,16 @@ def _assemble(
             warnings.warn(
                 f"harmonic balance not converged in H: the peak amplitudes change by "
                 f"{100 * check['max_relative_change']:.2g} % from H = {H} to {H2} near "
-                f"{check['at_f_hz']:.4g} Hz; raise --harmonics",
-                RbhWarning,
+                f"{check['at_f_hz']:.4g} Hz; raise the number of harmonics",
+                NumericalWarning,
             )
         if not check.get("labels_agree", True):
             warnings.warn(
                 "harmonic balance not converged in H: stability labels differ from H = "
                 f"{H} to {H2} at "
                 + ", ".join(f"{f:.4g}" for f in check["label_differences_hz"])
-                + " Hz; raise --harmonics",
-                RbhWarning,
+                + " Hz; raise the number of harmonics",
+                NumericalWarning,
             )
     t_total = time.perf_counter() - t_start
     bar.done(f"{len(branch.omega)} points")
@@ -750,7 +750,7 @@ def follow_period_doublings(model: NonlinearModel, result: HBMResult, fmin: floa
         try:
             b = period_doubling_branch(model, result, p, fmin, fmax, **kw)
         except (InputError, NewtonFailure) as exc:
-            warnings.warn(f"no period-2T branch followed from {result.f_hz[p]:.4g} Hz: {exc}", RbhWarning)
+            warnings.warn(f"no period-2T branch followed from {result.f_hz[p]:.4g} Hz: {exc}", NumericalWarning)
             continue
         # two period doublings joined by one period-2T branch give it twice: keep it once
         key = (b.f_hz.min(), b.f_hz.max(), b.harmonics[:, 1, :].max())
@@ -923,5 +923,7 @@ def follow_branch_points(model: NonlinearModel, result: HBMResult, fmin: float, 
         try:
             out.append(branch_point_branch(model, result, p, fmin, fmax, **kw))
         except (InputError, NewtonFailure) as exc:
-            warnings.warn(f"no branch followed from the branch point at {result.f_hz[p]:.4g} Hz: {exc}", RbhWarning)
+            warnings.warn(
+                f"no branch followed from the branch point at {result.f_hz[p]:.4g} Hz: {exc}", NumericalWarning
+            )
     return dataclasses.replace(result, crossing_branches=out)

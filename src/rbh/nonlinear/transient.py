@@ -537,7 +537,9 @@ def simulate(
     has_forcing = bool(np.any(model.forcing != 0))
     if has_forcing and forcing_frequency_hz is None:
         raise InputError(
-            "nonlinear.forcing_frequency", None, "the frequency of the [[forcing]] forces, Hz (or --forcing-frequency)"
+            "nonlinear.forcing_frequency",
+            None,
+            "the frequency of the [[forcing]] forces, Hz (or `forcing_frequency_hz`)",
         )
     restoring, stiffness, external = equations(model, mode, phi, forcing_frequency_hz)
     P2 = model.unbalance
