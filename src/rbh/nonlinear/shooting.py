@@ -215,79 +215,51 @@ def shoot(
                 cache[key] = np.asarray(gaps(z[None, :n], np.array([w0 * t])))[0]
             return cache[key]
 
-    def one_period(y0):
-        if method == "magnus":
-            return one_period_magnus(y0)
-        z = np.concatenate([y0, np.eye(2 * n).reshape(-1)])
-        t, count = 0.0, 0
+    def across_contacts(fun, z, atol_z, dense):
+        """One period of ``fun`` from ``z``, restarted at every change of a contact gap's sign.
+
+        Returns the end state, the number of changes and, with ``dense``, the smooth segments
+        (t_a, t_b, dense output) between them.
+        """
+        t, count, segments = 0.0, 0, []
         # the side of each gap; the next change of gap j can only be away from it (event direction), so a
         # restart on a root (within the root finder's tolerance on either side) does not find it again
         side = np.where(gap_values(0.0, z) >= 0, 1.0, -1.0) if k else np.zeros(0)
         while True:
             events = [_Event(gap_values, j, -side[j]) for j in range(k)] if count < MAX_EVENTS else []
-            sol = solve_ivp(rhs, (t, T), z, method="DOP853", rtol=rtol, atol=atol, events=events or None)
-            if not sol.success and sol.status != 1:
-                raise RuntimeError(f"shooting: the integration failed ({sol.message})")
-            if sol.status == 1:
-                hit = [(te[0], j, ye[0]) for j, (te, ye) in enumerate(zip(sol.t_events, sol.y_events)) if len(te)]
-                te, j, z = min(hit, key=lambda h: h[0])
-                # this gap, and any that change with it (e.g. pairs symmetric about the load line), changed side
-                gz = gap_values(te, z)
-                together = np.flatnonzero(np.abs(gz) <= 1e-9 * x_s)
-                side[j] = -side[j]
-                for jj in together:
-                    if jj != j:
-                        side[jj] = -side[jj]
-                count += 1
-                if T - te <= 1e-14 * T:
-                    break
-                t = te
-                continue
-            z = sol.y[:, -1]
-            break
-        return z[: 2 * n], z[2 * n :].reshape(2 * n, 2 * n), count
-
-    atol_state = atol[: 2 * n]
-
-    def one_period_magnus(y0):
-        """The state after one period, the monodromy by Magnus steps on the integrated orbit, the events."""
-        t, z, count = 0.0, np.array(y0, dtype=float), 0
-        side = np.where(gap_values(0.0, z) >= 0, 1.0, -1.0) if k else np.zeros(0)
-        segments = []
-        while True:
-            events = [_Event(gap_values, j, -side[j]) for j in range(k)] if count < MAX_EVENTS else []
             sol = solve_ivp(
-                rhs_state,
-                (t, T),
-                z,
-                method="DOP853",
-                rtol=rtol,
-                atol=atol_state,
-                events=events or None,
-                dense_output=True,
+                fun, (t, T), z, method="DOP853", rtol=rtol, atol=atol_z, events=events or None, dense_output=dense
             )
             if not sol.success and sol.status != 1:
                 raise RuntimeError(f"shooting: the integration failed ({sol.message})")
-            if sol.status == 1:
-                hit = [(te[0], j, ye[0]) for j, (te, ye) in enumerate(zip(sol.t_events, sol.y_events)) if len(te)]
-                te, j, z = min(hit, key=lambda h: h[0])
-                gz = gap_values(te, z)
-                together = np.flatnonzero(np.abs(gz) <= 1e-9 * x_s)
-                side[j] = -side[j]
-                for jj in together:
-                    if jj != j:
-                        side[jj] = -side[jj]
-                count += 1
-                if te > t:
-                    segments.append((t, te, sol.sol))
-                if T - te <= 1e-14 * T:
-                    break
-                t = te
-                continue
-            segments.append((t, T, sol.sol))
-            z = sol.y[:, -1]
-            break
-        return z, _magnus_on_orbit(hb, segments, T, w0, steps, Minv), count
+            if sol.status != 1:
+                if dense:
+                    segments.append((t, T, sol.sol))
+                return sol.y[:, -1], count, segments
+            hit = [(te[0], j, ye[0]) for j, (te, ye) in enumerate(zip(sol.t_events, sol.y_events)) if len(te)]
+            te, j, z = min(hit, key=lambda h: h[0])
+            # this gap, and any that change with it (e.g. pairs symmetric about the load line), changed side
+            together = np.flatnonzero(np.abs(gap_values(te, z)) <= 1e-9 * x_s)
+            side[j] = -side[j]
+            for jj in together:
+                if jj != j:
+                    side[jj] = -side[jj]
+            count += 1
+            if dense and te > t:
+                segments.append((t, te, sol.sol))
+            if T - te <= 1e-14 * T:
+                return z, count, segments
+            t = te
+
+    atol_state = atol[: 2 * n]
+
+    def one_period(y0):
+        """The state after one period, the monodromy (variational equations or Magnus steps), the events."""
+        if method == "magnus":
+            z, count, segments = across_contacts(rhs_state, np.array(y0, dtype=float), atol_state, True)
+            return z, _magnus_on_orbit(hb, segments, T, w0, steps, Minv), count
+        z, count, _ = across_contacts(rhs, np.concatenate([y0, np.eye(2 * n).reshape(-1)]), atol, False)
+        return z[: 2 * n], z[2 * n :].reshape(2 * n, 2 * n), count
 
     q0, v0 = hb.state_at(X, omega, 0.0)
     y0 = np.concatenate([q0, v0])
