@@ -29,9 +29,27 @@ def _label(da) -> str:
     return f"{da.name}{' (' + ', '.join(extra) + ')' if extra else ''} [{unit}]"
 
 
-def plot_sweep(ds, variable: str | None = None, path=None):
-    """Line (one varied key), contour (two keys of a grid) or scatter (paired) plots of f1 and ``variable``."""
-    from ..results import new_figure, save_figure
+def plot_sweep(ds, variable: str | None = None, path=None, ax=None):
+    """Line (one varied key), contour (two keys of a grid) or scatter (paired) plots of f1 and ``variable``.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep's dataset (:func:`rbh.study.sweep.run_sweep`).
+    variable : str, optional
+        The output drawn beside the first natural frequency (default: the peak
+        amplitude, else the support strain).
+    path : str or path-like, optional
+        Where to save the figure as PNG.
+    ax : matplotlib Axes or sequence of Axes, optional
+        Draw into these, one per panel (one panel per drawn variable, in order).
+
+    Returns
+    -------
+    matplotlib.figure.Figure or the given axes
+        A new figure, or ``ax`` when given (the matplotlib convention of every ``plot`` in rbh).
+    """
+    from ..results import finish_plot, plot_axes
 
     names = ["f_n_hz"] if "f_n_hz" in ds.data_vars else []
     if variable is None:
@@ -41,8 +59,13 @@ def plot_sweep(ds, variable: str | None = None, path=None):
     if not names:
         names = [next(iter(ds.data_vars))]
     keys = [k for k in ds.attrs["varied"].split(", ")]
-    fig = new_figure(figsize=(6.5 * len(names), 4.5))
-    axes = fig.subplots(1, len(names), squeeze=False)[0]
+    given = ax
+    fig, axes = plot_axes(
+        given,
+        (len(names),),
+        lambda f: f.subplots(1, len(names), squeeze=False)[0],
+        figsize=(6.5 * len(names), 4.5),
+    )
     for ax, name in zip(axes, names):
         da = variable_2d(ds, name)
         k0 = ds[keys[0]]
@@ -64,7 +87,4 @@ def plot_sweep(ds, variable: str | None = None, path=None):
         ax.set_xlabel(xlabel)
         ax.grid(True, alpha=0.3)
         ax.set_title(_label(da).split(" [")[0])
-    fig.tight_layout()
-    if path is not None:
-        save_figure(fig, path)
-    return fig
+    return finish_plot(fig, path, given, axes)

@@ -374,9 +374,23 @@ class UncertaintyResult:
             )
         return "\n".join(lines)
 
-    def plot(self, path=None):
-        """Histograms of up to four quantities and a bar chart of the Sobol indices of the first."""
-        from ..results import new_figure, save_figure
+    def plot(self, path=None, ax=None):
+        """Histograms of up to four quantities and a bar chart of the Sobol indices of the first.
+
+        Parameters
+        ----------
+        path : str or path-like, optional
+            Where to save the figure as PNG.
+        ax : matplotlib Axes or sequence of Axes, optional
+            Draw into these, one per panel: the histograms in order, then the
+            Sobol bars (if the sampling computed indices).
+
+        Returns
+        -------
+        matplotlib.figure.Figure or the given axes
+            A new figure, or ``ax`` when given.
+        """
+        from ..results import finish_plot, plot_axes
 
         names = []
         preferred = ["f1_hz", "peak1_amplitude_m_per_n", "support_strain"]
@@ -392,8 +406,13 @@ class UncertaintyResult:
         names = names[:4]
         has_sobol = bool(self.sobol)
         ncol = len(names) + (1 if has_sobol else 0)
-        fig = new_figure(figsize=(4.2 * max(ncol, 1), 3.8))
-        axes = fig.subplots(1, max(ncol, 1), squeeze=False)[0]
+        given = ax
+        fig, axes = plot_axes(
+            given,
+            (max(ncol, 1),),
+            lambda f: f.subplots(1, max(ncol, 1), squeeze=False)[0],
+            figsize=(4.2 * max(ncol, 1), 3.8),
+        )
         stats = self.statistics()
         for ax, q in zip(axes, names):
             v = self.values[q][np.isfinite(self.values[q])]
@@ -417,10 +436,7 @@ class UncertaintyResult:
             ax.set_title(f"sensitivity of {q}")
             ax.legend()
             ax.grid(True, axis="y", alpha=0.3)
-        fig.tight_layout()
-        if path is not None:
-            save_figure(fig, path)
-        return fig
+        return finish_plot(fig, path, given, axes)
 
 
 def settings_of(machine) -> UncertaintySettings:
