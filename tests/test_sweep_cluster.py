@@ -1,9 +1,11 @@
 """Sweeps on dask.distributed give the serial numbers: a LocalCluster, and a scheduler + workers started by hand."""
 
+import json
 import os
 import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -33,16 +35,26 @@ def _same(a, b):
         assert np.all(np.abs(x[ok] - y[ok]) <= 1e-12 * np.abs(y[ok])), name
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def _scheduler_address(scheduler_file: Path, proc, timeout: float = 60.0) -> str:
+    """The address a scheduler started with ``--port 0`` bound, read back from its scheduler file.
+
+    Port 0 lets the scheduler's own bind choose the port: choosing a free port here
+    and handing it over would leave a window in which another process can take it.
+    """
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            pytest.fail(f"the dask scheduler exited with code {proc.returncode}")
+        try:
+            return json.loads(scheduler_file.read_text())["address"]
+        except (FileNotFoundError, json.JSONDecodeError, KeyError):
+            time.sleep(0.1)  # not written yet, or written partly
+    pytest.fail(f"no scheduler file {scheduler_file} after {timeout} s")
 
 
 @pytest.mark.slow
 def test_scheduler_and_two_workers_by_address(serial, tmp_path):
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
+    scheduler_file = tmp_path / "scheduler.json"
     env = dict(os.environ)
     env["PYTHONPATH"] = str(Path(rbh.__file__).resolve().parents[1]) + os.pathsep + env.get("PYTHONPATH", "")
     procs = []
@@ -56,7 +68,9 @@ def test_scheduler_and_two_workers_by_address(serial, tmp_path):
                     "--host",
                     "127.0.0.1",
                     "--port",
-                    str(port),
+                    "0",
+                    "--scheduler-file",
+                    str(scheduler_file),
                     "--no-dashboard",
                 ],
                 env=env,
@@ -65,6 +79,8 @@ def test_scheduler_and_two_workers_by_address(serial, tmp_path):
                 stderr=subprocess.DEVNULL,
             )
         )
+        address = _scheduler_address(scheduler_file, procs[0])
+        assert address.startswith("tcp://127.0.0.1:") and not address.endswith(":0")
         for _ in range(2):
             procs.append(
                 subprocess.Popen(
@@ -72,7 +88,8 @@ def test_scheduler_and_two_workers_by_address(serial, tmp_path):
                         sys.executable,
                         "-m",
                         "distributed.cli.dask_worker",
-                        address,
+                        "--scheduler-file",
+                        str(scheduler_file),
                         "--nthreads",
                         "1",
                         "--no-dashboard",
@@ -102,8 +119,10 @@ def test_scheduler_and_two_workers_by_address(serial, tmp_path):
 
 
 def test_unreachable_scheduler_is_input_error():
-    port = _free_port()
-    with pytest.raises(rbh.InputError) as exc:
+    # a port held bound but not listening refuses connections, and nobody else can take it meanwhile
+    with socket.socket() as held, pytest.raises(rbh.InputError) as exc:
+        held.bind(("127.0.0.1", 0))
+        port = held.getsockname()[1]
         # dask retries a refused connection until the timeout: a short one keeps the same refusal fast
         with client_for(scheduler=f"tcp://127.0.0.1:{port}", timeout="1s"):
             pass

@@ -56,6 +56,8 @@ def client_for(workers: int | None = None, scheduler: str | None = None, timeout
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",
+            # the scheduler binds a free port itself: a port chosen here and released could be taken first
+            scheduler_port=0,
             dashboard_address=None,
             silence_logs=40,
         ) as cluster,
