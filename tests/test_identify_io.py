@@ -57,6 +57,30 @@ def test_frf_uff_round_trip(tmp_path, binary):
         assert int(heads[1].split()[4]) == 200 * 8  # coherence: real double
 
 
+def test_binary_uff_write_and_read_close_every_file(tmp_path):
+    """pyuff's binary 58 writer leaves a handle open per dataset; rbh closes it (no ResourceWarning,
+    with CPython's refcounting or without) and the datasets still follow one another intact."""
+    import gc
+    import warnings
+
+    from pyuff import pyuff as core
+    from pyuff.datasets import dataset_58
+
+    frfs = [_frf("y_o", "y_i"), _frf("y_i", "y_i", seed=1), _frf("x_o", "y_i", seed=2)]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ResourceWarning)
+        path = write_frf_uff(tmp_path / "x.uff", frfs, binary=True)
+        got, _ = read_uff(path)
+        gc.collect()
+    leaks = [str(w.message) for w in caught if issubclass(w.category, ResourceWarning)]
+    assert not leaks, leaks
+    assert [(g.response_node, g.response_dir) for g in got] == [(2, 2), (1, 2), (2, 1)]
+    for a, b in zip(frfs, got):
+        np.testing.assert_array_equal(b.H, a.H)  # doubles written and read back bit for bit
+    # pyuff is left as it was found
+    assert core._write58 is dataset_58._write58 and "open" not in vars(dataset_58)
+
+
 def _lab_58b(
     path, H, f0, df, *, crlf=True, big_endian=True, declared=None, extra_newline=True, num_label="m/s2", den_label="N"
 ):

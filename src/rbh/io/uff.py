@@ -30,14 +30,19 @@ FRF (plus one for its coherence) or per channel, preceded by a units
 dataset 164 (SI), in ASCII or binary.  Files are written to a temporary
 file and renamed into place.  pyuff's binary writer records half the true
 byte count for complex data (issue ladisk/pyuff#91); the count is corrected
-after writing.
+after writing.  It also leaves a file handle open per binary dataset (pyuff
+2.5: ``_write58`` reopens the file in text mode for the closing ``-1`` and
+never closes that handle); :func:`_closing_pyuff_handles` closes it.
 """
 
 from __future__ import annotations
 
+import builtins
+import contextlib
 import os
 import re
 import tempfile
+import threading
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -521,6 +526,55 @@ def _fix_binary_counts(path: Path) -> None:
         path.write_bytes(fixed)
 
 
+_PYUFF_PATCH = threading.Lock()
+
+
+@contextlib.contextmanager
+def _closing_pyuff_handles():
+    """Close the handles pyuff's dataset-58 writer opens and leaves open, after each dataset.
+
+    pyuff's binary 58 writer closes the handle it is given, reopens the file
+    (binary, then text for the closing ``-1``) and returns with the last handle
+    open; CPython closes it when the function's frame goes, with a
+    ResourceWarning, other interpreters whenever.  Here every file that writer
+    opens is closed as soon as it returns, before the next dataset is appended
+    (closing later would write that ``-1`` after the next dataset's header).
+    """
+    try:
+        from pyuff import pyuff as _core
+        from pyuff.datasets import dataset_58
+    except ImportError:  # pragma: no cover - a pyuff without these modules: nothing to wrap
+        yield
+        return
+    real = getattr(_core, "_write58", None)
+    if real is None:  # pragma: no cover - pyuff reorganised: its own handles are its business
+        yield
+        return
+
+    def write58(*args, **kwargs):
+        opened = []
+
+        def tracked_open(*a, **k):
+            fh = builtins.open(*a, **k)
+            opened.append(fh)
+            return fh
+
+        dataset_58.open = tracked_open  # a module global shadows the builtin for that module's code only
+        try:
+            return real(*args, **kwargs)
+        finally:
+            del dataset_58.open
+            for fh in opened:
+                fh.close()  # flushes the dataset's tail; a no-op for the handles pyuff closed itself
+
+    with _PYUFF_PATCH:
+        _core._write58 = write58
+        try:
+            yield
+        finally:
+            _core._write58 = real
+
+
 def _write(path: str | os.PathLike, datasets: list[dict]) -> Path:
     import pyuff
 
@@ -535,7 +589,8 @@ def _write(path: str | os.PathLike, datasets: list[dict]) -> Path:
             units_code=1, units_description="SI - rbh", temp_mode=1, length=1.0, force=1.0, temp=1.0, temp_offset=273.15
         )
         try:
-            uff.write_sets([units] + datasets, mode="add")
+            with _closing_pyuff_handles():
+                uff.write_sets([units] + datasets, mode="add")
         except OSError as exc:  # a full disk, a vanished directory: one line naming the output
             raise InputError(str(path), "UFF", f"a location that can be written ({exc.strerror or exc})") from None
         except Exception as exc:  # pyuff wraps write errors in a bare Exception
