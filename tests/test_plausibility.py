@@ -93,3 +93,40 @@ def test_pad_thicker_than_wide_warns():
 def test_bad_input_stays_one_line_with_a_bare_number(run_cli):
     r = run_cli("modal", "paper", "--set", "masses.m_i=140", "--set", "support.nu=0.7")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "support.nu" in r.stderr
+
+
+@pytest.mark.parametrize(
+    "vary, noted",
+    [
+        ("1.5 mm:2.5 mm:5", False),  # every value carries its unit: rbh's SI conversions are not bare numbers
+        ("1.5 mm,2.5 mm", False),
+        ("0.0015:0.0025:3", True),  # bare numbers: read as SI, and said so
+        ("0.0015,0.0025", True),
+    ],
+)
+def test_sweep_notes_only_the_users_bare_numbers(cli, tmp_path, monkeypatch, vary, noted):
+    xr = pytest.importorskip("xarray")
+    monkeypatch.setenv("RBH_PROGRESS", "0")
+    out = tmp_path / "s.nc"
+    r = cli("sweep", "paper", "--vary", f"support.thickness={vary}", "--out", out)
+    assert r.returncode == 0, r.stderr
+    notes = [ln for ln in r.stderr.splitlines() if ln.startswith("rbh: note:")]
+    assert notes == (["rbh: note: bare numbers are read in SI units: support.thickness = 0.0015 → 0.0015 m"] * noted)
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        # a bare number is SI: the coordinate is in m either way (not a dimensionless "1")
+        assert ds["support.thickness"].attrs["units"] == "m"
+        assert float(ds["support.thickness"][0]) == pytest.approx(1.5e-3, rel=1e-12)
+
+
+def test_sampled_values_are_not_the_users_bare_numbers():
+    pytest.importorskip("SALib")
+    from rbh.study.uncertainty import propagate
+
+    raw = dict(rbh.config.read_config("paper")[0])
+    raw["uncertainty"] = {"support.E": {"dist": "normal", "mean": "60 MPa", "std": "3 MPa"}, "sobol_base": 0}
+    plausibility.forget_bare_numbers()
+    propagate(raw, samples=8, method="lhs", seed=1, outputs=("modes",), progress=False)
+    assert plausibility.bare_si_notes() is None
+    # a bare number of the user's beside the samples is still noted
+    propagate(raw, samples=8, method="lhs", seed=1, outputs=("modes",), overrides={"masses.m_i": 140}, progress=False)
+    assert plausibility.bare_si_notes() == "bare numbers are read in SI units: masses.m_i = 140 → 140 kg"

@@ -57,15 +57,20 @@ def remember_bare_numbers(seen: dict) -> None:
 
 
 @contextlib.contextmanager
-def derived_inputs():
+def derived_inputs(fields=None):
     """Machines built inside this block come from rbh's own numbers (a study's derived cases), not from the
-    user: their bare SI numbers are not noted."""
+    user: their bare SI numbers are not noted.
+
+    ``fields``: only these fields' numbers are rbh's (a sweep's values the user gave with units, converted
+    to SI); default all.
+    """
     before = set(_bare)
     try:
         yield
     finally:
         for field in set(_bare) - before:
-            del _bare[field]
+            if fields is None or field in fields:
+                del _bare[field]
 
 
 def _is_bare(v) -> bool:

@@ -10,7 +10,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import InputError
-from .values import parse_values, unit_of_existing
+from .values import has_bare_numbers, parse_values, unit_of_existing
 
 __all__ = ["Description", "MAX_FRF_BYTES", "MAX_RESULT_BYTES", "OUTPUTS", "SweepPlan", "plan"]
 
@@ -204,8 +204,12 @@ def plan(
                 f"a full FRF of at most {MAX_FRF_BYTES / 2**30:.0f} GiB (this one "
                 f"needs {need / 2**30:.1f} GiB: ask for peaks, or fewer designs or points)",
             )
-    # build the first variant now: a bad key or value fails before any work
-    first = desc.machine_and_system(p.design_overrides(0))[1]
+    # build the first variant now: a bad key or value fails before any work.  Its bare SI numbers are noted,
+    # except those rbh converted from values given with units (every later variant's are rbh's: see run)
+    from ..plausibility import derived_inputs
+
+    with derived_inputs([k for k in keys if not has_bare_numbers(vary[k])]):
+        first = desc.machine_and_system(p.design_overrides(0))[1]
     checks = []
     if "static" in outputs:
         checks = [(name, key) for name, key in _link_check_names(first)]

@@ -159,9 +159,13 @@ def run(p: SweepPlan, chunk_size: int = CHUNK, client=None, progress: bool | Non
         # checks, whose keys only the first chunk knows, are concatenated
         whole = allocate(p, p.size)
         parts = []
-        for a, b in parts_idx:
-            parts.append(evaluate_chunk(p, a, b, into=whole))
-            bar.update(b - a, "designs")
+        from ..plausibility import derived_inputs
+
+        # the varied keys' numbers are rbh's here; the user's bare ones were noted by the plan's first variant
+        with derived_inputs(p.keys):
+            for a, b in parts_idx:
+                parts.append(evaluate_chunk(p, a, b, into=whole))
+                bar.update(b - a, "designs")
         bar.done(f"{p.size} designs")
         from .variants import forget
 

@@ -485,9 +485,12 @@ def propagate(
     keys = [d.key for d in dists]
 
     def evaluate(X: np.ndarray, label: str) -> tuple[dict, dict, Any]:
+        from ..plausibility import derived_inputs
+
         vary = {k: X[:, j] for j, k in enumerate(keys)}
-        p = plan(machine, vary, outputs, "paired")
-        ds = to_dataset(p, run(p, chunk_size or CHUNK, client, progress, label))
+        with derived_inputs(keys):  # samples are rbh's numbers, not bare numbers of the user's
+            p = plan(machine, vary, outputs, "paired")
+            ds = to_dataset(p, run(p, chunk_size or CHUNK, client, progress, label))
         q = quantities(ds)
         return {k: v for k, (v, _) in q.items()}, {k: u for k, (_, u) in q.items()}, ds
 

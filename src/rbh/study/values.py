@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["parse_values", "unit_of_existing"]
+__all__ = ["has_bare_numbers", "parse_values", "unit_of_existing"]
 
 _ANGLE_WORDS = ("rad", "deg", "rev", "rpm", "rps", "turn", "cycle", "Hz", "hertz", "arcmin", "arcsec")
 
@@ -48,6 +48,30 @@ def _si(q) -> tuple[float, str]:
     dim = str(base.dimensionality)
     dim = "" if dim == "dimensionless" else dim
     return float(base.magnitude), _SI_SYMBOL.get(dim, f"{base.units:~}")
+
+
+def _bare_text(text: str) -> bool:
+    try:
+        float(text.strip())
+    except ValueError:
+        return False
+    return True
+
+
+def has_bare_numbers(values) -> bool:
+    """Whether some of a varied key's values (as :func:`parse_values` takes them) are bare numbers, read as SI.
+
+    Values given with units are converted to SI numbers for the configuration;
+    those numbers are rbh's, not bare numbers of the user's (see
+    :func:`rbh.plausibility.derived_inputs`).
+    """
+    if isinstance(values, str):
+        m = _RANGE.match(values)
+        items = [m["a"], m["b"]] if m is not None else [v for v in re.split(r"[,;]", values) if v.strip()]
+        return any(_bare_text(v) for v in items)
+    if isinstance(values, np.ndarray) and values.dtype.kind in "iuf":
+        return True
+    return any(not isinstance(v, str) or _bare_text(v) for v in np.asarray(values, dtype=object).ravel())
 
 
 def parse_values(key: str, values) -> tuple[np.ndarray, list, str]:
@@ -128,6 +152,15 @@ def parse_values(key: str, values) -> tuple[np.ndarray, list, str]:
             continue
         if not isinstance(v, str):
             raise InputError(key, v, "a number or a quantity with units")
+        if _bare_text(v):
+            # "0.002" on the command line is the bare number 0.002 (SI), not a dimensionless quantity
+            x = float(v)
+            if not math.isfinite(x):
+                raise InputError(key, v, "a finite value")
+            coords.append(x)
+            overrides.append(x)
+            units.add(None)
+            continue
         q = _quantity(v, key)
         si, unit = _si(q)
         units.add(unit)
