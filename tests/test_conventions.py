@@ -60,6 +60,11 @@ FORMER = [
         ["sweep", "paper", "--vary", "support.thickness=2e-3,3e-3", "--combine", "paired"],
         "combine",
     ),
+    (
+        ["uncertainty", "paper_uncertainty", "--method", "lhs"],
+        ["uncertainty", "paper_uncertainty", "--sampling", "lhs"],
+        "sampling",
+    ),
 ]
 
 
@@ -172,7 +177,7 @@ MEANINGS = {
 SAME_EVERYWHERE = {"--json", "--csv", "--plot", "--set", "--out", "--fmin", "--fmax", "--df", "--binary", "--force"}
 
 #: spellings that still mean different things, in commands another change rewrites now (see docs/cli.md)
-STILL_AMBIGUOUS = {"--method"}
+STILL_AMBIGUOUS: set[str] = set()
 
 
 def test_a_shared_option_means_one_thing():

@@ -123,7 +123,7 @@ def test_cli_json_and_plot(tmp_path, capsys, monkeypatch):
             "32",
             "--sobol-base",
             "8",
-            "--method",
+            "--sampling",
             "sobol",
             "--json",
             "--plot",

@@ -1,9 +1,9 @@
-"""``rbh uncertainty CONFIG [--samples N] [--method mc|lhs|sobol]``: quantiles, failure probabilities, Sobol indices."""
+"""``rbh uncertainty CONFIG [--samples N] [--sampling mc|lhs|sobol]``: quantiles, failure probabilities, Sobol indices."""
 
 from __future__ import annotations
 
 from ..errors import InputError
-from .common import add_config_arguments, check_output_path, emit
+from .common import add_config_arguments, add_deprecated_option, check_output_path, emit
 
 
 def add_parser(sub):
@@ -17,7 +17,13 @@ def add_parser(sub):
     )
     add_config_arguments(p)
     p.add_argument("--samples", type=int, help="number of samples (default: [uncertainty] samples)")
-    p.add_argument("--method", choices=("mc", "lhs", "sobol"), help="sampling (default: [uncertainty] method)")
+    # --method is the integrator of `transient`: the sampling has its own name
+    add_deprecated_option(p, "--method", "--sampling", dest="sampling", choices=("mc", "lhs", "sobol"))
+    p.add_argument(
+        "--sampling",
+        choices=("mc", "lhs", "sobol"),
+        help="sampling method: Monte Carlo, Latin hypercube or Sobol points (default: [uncertainty] method)",
+    )
     p.add_argument(
         "--seed", type=int, help="random seed (default: [uncertainty] seed); the same seed gives the same numbers"
     )
@@ -52,7 +58,7 @@ def run(args) -> int:
     overrides = [parse_override(text) for text in args.overrides]
     with client_for(args.workers, args.scheduler) as client:
         result = propagate(
-            args.config, args.samples, args.method, args.seed, args.sobol_base, overrides=overrides, client=client
+            args.config, args.samples, args.sampling, args.seed, args.sobol_base, overrides=overrides, client=client
         )
     text = result.to_json() if args.json else result.summary()
     if plot_path:
