@@ -158,3 +158,18 @@ def test_cli_workers_writes_the_serial_numbers(serial, tmp_path, capsys, monkeyp
     ds = xr.open_dataset(out, engine="h5netcdf")
     _same(ds.load(), serial)
     ds.close()
+
+
+@pytest.mark.slow
+def test_two_local_clusters_at_once_take_no_fixed_port():
+    """Each LocalCluster's scheduler binds port 0 for its TCP and its HTTP server: a second cluster
+    beside the first (another sweep, another user) starts without a port-in-use warning."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with client_for(workers=1) as a, client_for(workers=1) as b:
+            assert a.scheduler.address != b.scheduler.address
+            assert a.submit(sum, [1, 2], pure=False).result() == b.submit(sum, [1, 2], pure=False).result() == 3
+    ports = [str(w.message) for w in caught if "already in use" in str(w.message)]
+    assert not ports, ports

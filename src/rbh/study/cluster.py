@@ -59,6 +59,9 @@ def client_for(workers: int | None = None, scheduler: str | None = None, timeout
             # the scheduler binds a free port itself: a port chosen here and released could be taken first
             scheduler_port=0,
             dashboard_address=None,
+            # and so does its HTTP server (health routes, no dashboard), which would otherwise try 8787 and
+            # warn "Port 8787 is already in use" whenever another cluster runs here
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
             silence_logs=40,
         ) as cluster,
         Client(cluster) as client,
