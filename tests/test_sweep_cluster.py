@@ -88,8 +88,7 @@ def test_scheduler_and_two_workers_by_address(serial, tmp_path):
                         sys.executable,
                         "-m",
                         "distributed.cli.dask_worker",
-                        "--scheduler-file",
-                        str(scheduler_file),
+                        address,  # as docs/scale.md starts them: by the scheduler's address
                         "--nthreads",
                         "1",
                         "--no-dashboard",
