@@ -970,3 +970,37 @@ def iterated_modes(M, evaluate, rtol: float = 1e-13, maxiter: int = 100) -> dict
         out[k][~ok] = np.nan
     out["ok"] = ok
     return out
+
+
+def synchronous_response(M, C, K, omega, F, max_bytes: int = MAX_BYTES) -> np.ndarray:
+    """Steady synchronous response Q = D(omega)^-1 F of every design at every speed (eq. 5).
+
+    Parameters
+    ----------
+    M, C, K : ndarray (N, n, n)
+        Stacked constant matrices (K and C may be complex: hysteretic layers).
+    omega : ndarray (ns,)
+        Shaft speeds, rad/s; D = K + i omega C - omega^2 M at each.
+    F : ndarray (N, ns, n) or broadcastable to it
+        Complex force amplitudes per design and speed.
+    max_bytes : int
+        Largest stacked D (N_slab, ns, n, n) formed at once; designs are taken in slabs of that size.
+
+    Returns
+    -------
+    ndarray (N, ns, n), complex
+    """
+    M, C, K = (np.asarray(a) for a in (M, C, K))
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    N, n = K.shape[0], K.shape[-1]
+    ns = omega.size
+    F = np.broadcast_to(F, (N, ns, n))
+    Q = np.empty((N, ns, n), dtype=complex)
+    # one slab's D, its LU copy and the right-hand sides: ~2.2 (n, n) complex matrices per design and speed
+    slab = max(1, int(max_bytes // max(1, ns * (2 * n * n + 2 * n) * 16)))
+    w = omega[None, :, None, None]
+    for a in range(0, N, slab):
+        b = min(N, a + slab)
+        D = K[a:b, None] + 1j * w * C[a:b, None] - w**2 * M[a:b, None]
+        Q[a:b] = np.linalg.solve(D, F[a:b, ..., None])[..., 0]
+    return Q

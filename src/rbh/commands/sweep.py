@@ -6,6 +6,7 @@ import json
 
 from ..errors import InputError
 from .common import add_config_arguments, add_deprecated_option, check_output_path, emit
+from .unbalance import DEFAULT_POINTS
 
 
 def add_parser(sub):
@@ -36,7 +37,22 @@ def add_parser(sub):
     p.add_argument(
         "--outputs",
         default="modes,peaks,static",
-        help="comma list of modes, peaks, static, frf (default modes,peaks,static)",
+        help="comma list of modes, peaks, static, frf, unbalance (default modes,peaks,static)",
+    )
+    p.add_argument(
+        "--speed",
+        help="speed range of the unbalance output, e.g. '0:6000 rpm' (as rbh unbalance; the residual "
+        "unbalance is the config's [unbalance])",
+    )
+    p.add_argument(
+        "--points",
+        type=int,
+        default=None,
+        help=f"number of speeds of the unbalance output from low to high (default {DEFAULT_POINTS})",
+    )
+    p.add_argument(
+        "--operating",
+        help="operating speed band of the unbalance output, e.g. '1450:1550 rpm' (margins of the critical speeds)",
     )
     p.add_argument(
         "--pair",
@@ -85,6 +101,29 @@ def _pairs(items):
     return pairs
 
 
+def _speeds(args, outputs):
+    """(speeds rev/s, operating band or None) of ``--outputs unbalance``, parsed as ``rbh unbalance`` does."""
+    import numpy as np
+
+    from ..analysis.unbalance import MAX_POINTS
+    from .ranges import parse_speed_range
+
+    options = (("--speed", args.speed), ("--points", args.points), ("--operating", args.operating))
+    given = [(o, v) for o, v in options if v is not None]
+    if "unbalance" not in outputs:
+        if given:
+            raise InputError(given[0][0], given[0][1], "only with --outputs unbalance")
+        return None, None
+    if args.speed is None:
+        raise InputError("--speed", None, "a speed range for --outputs unbalance, e.g. '0:6000 rpm'")
+    lo, hi = parse_speed_range(args.speed, "--speed", allow_zero=True)
+    points = DEFAULT_POINTS if args.points is None else args.points
+    if not 3 <= points <= MAX_POINTS:
+        raise InputError("--points", points, f"a number of speeds from 3 to {MAX_POINTS}")
+    operating = None if args.operating is None else parse_speed_range(args.operating, "--operating", allow_equal=True)
+    return np.linspace(lo, hi, points), operating
+
+
 def summary(ds) -> dict:
     """Ranges of every output over the designs, units beside them."""
     import numpy as np
@@ -119,8 +158,11 @@ def run(args) -> int:
     if args.chunk is not None and args.chunk < 1:
         raise InputError("--chunk", args.chunk, "an integer >= 1")
     outputs = [o.strip() for o in args.outputs.split(",") if o.strip()]
+    speeds, operating = _speeds(args, outputs)
     overrides = [parse_override(text) for text in args.overrides]
-    p = plan(args.config, _vary(args.vary), outputs, args.combine, _pairs(args.pair), None, overrides)
+    p = plan(
+        args.config, _vary(args.vary), outputs, args.combine, _pairs(args.pair), None, overrides, speeds, operating
+    )
     with client_for(args.workers, args.scheduler) as client:
         ds = to_dataset(p, run_plan(p, args.chunk or CHUNK, client))
     png = None

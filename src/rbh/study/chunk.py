@@ -43,6 +43,8 @@ def evaluate_chunk(p: SweepPlan, start: int, stop: int, into: dict | None = None
         if arrays is not None:
             M, C, K, links = arrays.build(design_values(p, start, stop), lambda j: p.design_overrides(start + j))
             _kernel(p, M, C, K, np.arange(N), out)
+            if "unbalance" in p.outputs:
+                _unbalance_arrays(p, arrays, M, C, K, out)
             if "static" in p.outputs:
                 _static_arrays(p, arrays, K, links, out)
         else:
@@ -64,7 +66,21 @@ def allocate(p: SweepPlan, N: int) -> dict[str, np.ndarray]:
         out["n_peaks"] = np.zeros((N, npair), dtype=np.int64)
     if "frf" in p.outputs:
         out["frf"] = np.zeros((N, npair, nf), dtype=complex)
+    if "unbalance" in p.outputs:
+        from .unbalance import allocate as allocate_unbalance
+
+        allocate_unbalance(p, N, out)
     return out
+
+
+def _unbalance_arrays(p: SweepPlan, arrays, M, C, K, out: dict) -> None:
+    """The unbalance output of vectorised variants: the base's [unbalance], U from each design's rotor mass."""
+    from . import unbalance
+
+    spec = arrays.machine.extras["unbalance"]
+    j = p.dofs.index(f"x_{spec.node}")
+    U = unbalance.moments(p, spec, M[:, j, j])
+    unbalance.batched(p, spec, M, C, K, U, np.arange(M.shape[0]), out)
 
 
 def _kernel(p: SweepPlan, M, C, K, idx, out: dict) -> None:
@@ -113,7 +129,7 @@ def _one_by_one(p: SweepPlan, start: int, stop: int, out: dict) -> None:
     from ..checks import check_system, constant_systems_ok
     from ..config import VariantBuilder
 
-    systems = []
+    systems, machines = [], []
     build = _variant_builder(p)
     # a VariantBuilder's variants are checked together below (the same rules as each system's own check)
     batched_check = isinstance(build, VariantBuilder)
@@ -124,6 +140,7 @@ def _one_by_one(p: SweepPlan, start: int, stop: int, out: dict) -> None:
         if batched_check and not system.is_constant:
             check_system(system, machine)
         systems.append(system)
+        machines.append(machine)
     if batched_check:
         const = [j for j, s in enumerate(systems) if s.is_constant]
         if const:
@@ -142,14 +159,39 @@ def _one_by_one(p: SweepPlan, start: int, stop: int, out: dict) -> None:
     if idx.size:
         M, C, K = (np.stack([systems[d].constant_matrices()[j] for d in idx]) for j in range(3))
         _kernel(p, M, C, K, idx, out)
+        if "unbalance" in p.outputs:
+            _unbalance_constant(p, [machines[d] for d in idx], [systems[d] for d in idx], M, C, K, idx, out)
     slow = np.flatnonzero(~fast)
     iterated = np.zeros(len(systems), dtype=bool)
     if "modes" in p.outputs and slow.size:
         iterated[slow] = _iterated_modes(p, [systems[d] for d in slow], slow, out)
     for d in slow:
         _slow_design(p, systems[d], d, out, modes=not iterated[d])
+        if "unbalance" in p.outputs:
+            from .unbalance import one_design
+
+            one_design(p, machines[d], systems[d], d, out)
     if "static" in p.outputs:
         _static(p, systems, out)
+
+
+def _unbalance_constant(p: SweepPlan, machines, systems, M, C, K, idx, out: dict) -> None:
+    """The unbalance output of constant real variants built one by one, batched by their [unbalance] specs."""
+    from . import unbalance
+
+    specs = [m.extras.get("unbalance") for m in machines]
+    by_spec: dict = {}
+    for j, (machine, system, spec) in enumerate(zip(machines, systems, specs)):
+        if spec is None:
+            raise InputError("unbalance", None, "an [unbalance] section in every variant")
+        if spec.node not in system.nodes or spec.node in system.fixed:
+            unbalance.check(machine, system, p.speeds_hz, p.operating)  # raises the one-line error
+        by_spec.setdefault(spec, []).append(j)
+    service = None if p.operating is None else p.operating[1]
+    for spec, rows in by_spec.items():
+        rows = np.array(rows)
+        U = np.array([spec.moment_kg_m(machines[j].masses, service) for j in rows])
+        unbalance.batched(p, spec, M[rows], C[rows], K[rows], U, idx[rows], out)
 
 
 def _static_arrays(p: SweepPlan, arrays, K, links, out: dict) -> None:

@@ -82,6 +82,10 @@ def to_dataset(p: SweepPlan, arrays: Mapping[str, np.ndarray]):
             if key.startswith("static:"):
                 _, link, check = key.split(":", 2)
                 put(f"{link}_{check}", arr, [], {"units": _unit_of_check(check), "long_name": f"{link}: {check}"})
+    if "unbalance" in p.outputs:
+        from .unbalance import add_to_dataset
+
+        add_to_dataset(p, arrays, put, coords)
     attrs = {
         "rbh_analysis": "sweep",
         "source": p.description.source,
@@ -92,6 +96,7 @@ def to_dataset(p: SweepPlan, arrays: Mapping[str, np.ndarray]):
         "frf_fmax_hz": float(p.f_hz[-1]),
         "frf_points": int(p.f_hz.size),
     }
+    attrs.update(dict(p.unbalance_attrs))
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 

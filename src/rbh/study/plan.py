@@ -15,7 +15,7 @@ from .values import parse_values, unit_of_existing
 __all__ = ["Description", "MAX_FRF_BYTES", "MAX_RESULT_BYTES", "OUTPUTS", "SweepPlan", "plan"]
 
 #: What a sweep can compute.
-OUTPUTS = ("modes", "peaks", "static", "frf")
+OUTPUTS = ("modes", "peaks", "static", "frf", "unbalance")
 
 #: Largest full-FRF output (bytes) :func:`sweep` will hold in memory.
 MAX_FRF_BYTES = 2 * 2**30
@@ -89,6 +89,9 @@ class SweepPlan:
     n_dofs: int = 0
     dofs: tuple[str, ...] = ()
     link_checks: tuple[tuple[str, str], ...] = ()  # (link, check name) of the static link reports
+    speeds_hz: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)  # unbalance output, rev/s
+    operating: tuple[float, float] | None = None  # unbalance output: operating band, rev/s
+    unbalance_attrs: tuple[tuple[str, Any], ...] = ()  # unbalance output: the dataset attributes of [unbalance]
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -114,10 +117,14 @@ def plan(
     pairs: Sequence[tuple[str, str]] | None = None,
     f_hz=None,
     overrides=(),
+    speeds_hz=None,
+    operating=None,
 ) -> SweepPlan:
-    """Validate a sweep before any work: keys, values, outputs, DOF pairs, frequencies.
+    """Validate a sweep before any work: keys, values, outputs, DOF pairs, frequencies, speeds.
 
-    The first variant is built here, so that a bad key or value fails at once.
+    The first variant is built here, so that a bad key or value fails at once.  ``speeds_hz``
+    (rev/s) and ``operating`` (min, max rev/s) belong to the ``unbalance`` output, whose residual
+    unbalance is the configuration's ``[unbalance]`` (see :mod:`rbh.study.unbalance`).
     """
     from ..analysis.frf import frequency_grid
 
@@ -169,6 +176,18 @@ def plan(
     f_hz = np.atleast_1d(np.asarray(f_hz, dtype=float))
     if f_hz.size < 3 or not np.all(np.isfinite(f_hz)) or np.any(f_hz < 0) or np.any(np.diff(f_hz) <= 0):
         raise InputError("f_hz", f"{f_hz.size} points", "at least 3 increasing finite frequencies >= 0 Hz")
+    speeds = np.zeros(0)
+    first = None  # (machine, system) of design 0, built once
+    unbalance_attrs = ()
+    if "unbalance" in outputs:
+        from .unbalance import attributes, check
+
+        # on design 0: its [unbalance] may come from varied unbalance.* keys
+        first = desc.machine_and_system([(k, o[0]) for k, o in zip(keys, ovs)])
+        speeds, operating = check(*first, speeds_hz, operating)
+        unbalance_attrs = attributes(first[0], keys, operating)
+    elif speeds_hz is not None or operating is not None:
+        raise InputError("speeds_hz", "given", "speeds (and an operating band) only with the 'unbalance' output")
     p = SweepPlan(
         desc,
         tuple(keys),
@@ -182,8 +201,13 @@ def plan(
         max_peaks=system.n,
         n_dofs=system.n,
         dofs=tuple(system.dofs),
+        speeds_hz=speeds,
+        operating=operating,
+        unbalance_attrs=unbalance_attrs,
     )
-    per_design = 8 * (
+    from .unbalance import result_bytes_per_design
+
+    per_design = result_bytes_per_design(p) * ("unbalance" in outputs) + 8 * (
         3 * system.n * ("modes" in outputs)
         + (2 * system.n + 1) * len(pairs) * ("peaks" in outputs)
         + 2 * system.n * ("static" in outputs)
@@ -205,7 +229,7 @@ def plan(
                 f"needs {need / 2**30:.1f} GiB: ask for peaks, or fewer designs or points)",
             )
     # build the first variant now: a bad key or value fails before any work
-    first = desc.machine_and_system(p.design_overrides(0))[1]
+    first = (first or desc.machine_and_system(p.design_overrides(0)))[1]
     checks = []
     if "static" in outputs:
         checks = [(name, key) for name, key in _link_check_names(first)]

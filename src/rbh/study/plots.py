@@ -10,11 +10,14 @@ __all__ = ["plot_sweep", "variable_2d"]
 
 
 def variable_2d(ds, name: str):
-    """A data variable reduced to the varied dims: the first entry along mode/pair/peak/dof."""
+    """A data variable reduced to the varied dims: the first entry along mode/pair/peak/dof/node/critical,
+    the largest over the speeds of the unbalance output."""
     if name not in ds.data_vars:
         raise InputError("plot_var", name, "a variable of the sweep, one of " + ", ".join(ds.data_vars))
     da = ds[name]
-    for dim in ("mode", "pair", "peak", "dof", "f_hz"):
+    if "speed_hz" in da.dims:
+        da = da.max("speed_hz", keep_attrs=True).rename(f"{name} (max over speed)")
+    for dim in ("mode", "pair", "peak", "dof", "f_hz", "node", "critical"):
         if dim in da.dims:
             da = da.isel({dim: 0})
     return da
@@ -23,7 +26,7 @@ def variable_2d(ds, name: str):
 def _label(da) -> str:
     unit = da.attrs.get("units", "")
     extra = []
-    for dim in ("mode", "pair", "peak", "dof"):
+    for dim in ("mode", "pair", "peak", "dof", "node", "critical"):
         if dim in da.coords and da.coords[dim].ndim == 0:
             extra.append(f"{dim} {da.coords[dim].item()}")
     return f"{da.name}{' (' + ', '.join(extra) + ')' if extra else ''} [{unit}]"
@@ -35,7 +38,7 @@ def plot_sweep(ds, variable: str | None = None, path=None):
 
     names = ["f_n_hz"] if "f_n_hz" in ds.data_vars else []
     if variable is None:
-        variable = next((v for v in ("peak_amplitude_m_per_n", "support_strain") if v in ds.data_vars), None)
+        variable = next((v for v in ("peak_amplitude_m_per_n", "support_strain", "unbalance_max_major_m") if v in ds.data_vars), None)
     if variable is not None and variable not in names:
         names.append(variable)
     if not names:

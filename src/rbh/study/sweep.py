@@ -72,13 +72,20 @@ def chunk_bytes_per_design(p: SweepPlan) -> int:
 
     Per DOF pair and frequency point: |H|^2 or H (8 or 16 bytes), the peak
     search's comparisons (3 bytes) and one more temporary of the grid (8);
-    the full FRF output (16 per point and pair) lives in the result.
+    the full FRF output (16 per point and pair) lives in the result.  The
+    ``unbalance`` output adds per speed its complex response and force (2 x 16
+    per DOF) and the stored amplitudes, orbits and forces.
     """
     nf, npair = p.f_hz.size, max(1, len(p.pairs))
+    extra = 0
+    if "unbalance" in p.outputs:
+        from .unbalance import bytes_per_design
+
+        extra = bytes_per_design(p)  # per speed: Q, F, amplitudes, orbits, forces (the stacked D is bounded apart)
     if not ({"peaks", "frf"} & set(p.outputs)):
-        return 64 * p.n_dofs**2
+        return 64 * p.n_dofs**2 + extra
     per_point = (16 if "frf" in p.outputs else 8) + 3 + 8
-    return nf * npair * per_point
+    return nf * npair * per_point + extra
 
 
 def chunks(p: SweepPlan, chunk_size: int = CHUNK) -> list[tuple[int, int]]:
@@ -107,6 +114,8 @@ def sweep(
     chunk_size: int = CHUNK,
     client=None,
     progress: bool | None = None,
+    speeds_hz=None,
+    operating=None,
 ):
     """Evaluate many variants of a machine; results as an :class:`xarray.Dataset`.
 
@@ -121,7 +130,9 @@ def sweep(
         Some of :data:`OUTPUTS`: ``modes`` (f_n, f_d, zeta per mode),
         ``peaks`` (refined receptance peaks per DOF pair), ``static``
         (deflection per DOF, deflection and strain checks per link),
-        ``frf`` (the full complex receptance per pair; memory-bounded).
+        ``frf`` (the full complex receptance per pair; memory-bounded),
+        ``unbalance`` (the response to the config's ``[unbalance]`` at
+        ``speeds_hz``: amplitude per DOF, orbits, forces, worst orbit, critical speeds).
     mode : {"grid", "paired"}
         ``grid``: every combination (one dimension per key); ``paired``:
         the k-th values of all keys form design k (one ``design`` dimension).
@@ -137,12 +148,17 @@ def sweep(
         Map the chunks over this cluster instead of running them here.
     progress : bool, optional
         Progress lines on stderr (default: on unless ``RBH_PROGRESS=0``).
+    speeds_hz : array_like, optional
+        Shaft speeds of the ``unbalance`` output, rev/s (at least 3, increasing, >= 0).
+    operating : (float, float), optional
+        Operating band (min, max), rev/s, of the ``unbalance`` output: the service speed of a
+        grade, and the separation margins of the critical speeds (as ``rbh unbalance --operating``).
 
     Returns
     -------
     xarray.Dataset
     """
-    p = plan(machine_or_config, vary, outputs, mode, pairs, f_hz, overrides)
+    p = plan(machine_or_config, vary, outputs, mode, pairs, f_hz, overrides, speeds_hz, operating)
     return to_dataset(p, run(p, chunk_size, client, progress))
 
 
