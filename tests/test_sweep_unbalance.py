@@ -387,3 +387,39 @@ def test_moments_follow_the_spec_rule():
     p = plan("paper", {"masses.m_i": ["100 kg", "200 kg"]}, ["unbalance"], overrides=GRADE, speeds_hz=SPEEDS)
     U = study_unbalance.moments(p, spec, np.array([100.0, 200.0]))
     np.testing.assert_allclose(U, [spec.moment_kg_m({"i": 100.0}), spec.moment_kg_m({"i": 200.0})], rtol=1e-15)
+
+
+def test_plot_shows_the_orbits_over_speed(grid):
+    from rbh.study.plots import plot_sweep
+
+    fig = plot_sweep(grid)
+    ax = next(a for a in fig.axes if a.get_xlabel() == "shaft speed [rpm]")
+    worst = grid.unbalance_max_major_m.values.ravel()
+    major = grid.unbalance_major_m.sel(node="i").values.reshape(worst.size, -1)
+    lines = {line.get_label(): line.get_ydata() for line in ax.get_lines()}
+    np.testing.assert_allclose(lines["largest worst-case orbit"], 1e6 * major[np.argmax(worst)], rtol=1e-14)
+    np.testing.assert_allclose(lines["least worst-case orbit"], 1e6 * major[np.argmin(worst)], rtol=1e-14)
+
+
+@pytest.mark.slow
+def test_dask_cluster_gives_the_serial_numbers(grid):
+    """The chunks on a LocalCluster of one worker process (the plan pickled to it): the serial numbers."""
+    pytest.importorskip("dask.distributed")
+    from rbh.study.cluster import client_for
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with client_for(1) as client:
+            ds = sweep(
+                "paper",
+                {"support.thickness": THICK, "masses.m_i": MASS},
+                outputs=["modes", "unbalance"],
+                overrides=GRADE,
+                speeds_hz=SPEEDS,
+                operating=(24.0, 26.0),
+                chunk_size=2,
+                client=client,
+                progress=False,
+            )
+    for name in grid.data_vars:
+        np.testing.assert_allclose(ds[name].values, grid[name].values, rtol=1e-12, atol=0, err_msg=name)

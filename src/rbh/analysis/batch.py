@@ -24,7 +24,9 @@ Method (the same equations as the one-design analyses, eqs. 2-5):
   eigenvectors) is solved directly;
 * peaks: local maxima of |H| on the grid, refined by a bracketed regula falsi
   on d|H|^2/domega evaluated analytically (closed form, or poles and residues);
-* static: a batched solve of K(0) q = f.
+* static: a batched solve of K(0) q = f;
+* synchronous (unbalance) response: a batched solve of D(Omega) Q = F over
+  designs and speeds (:func:`synchronous_response`).
 
 With numba installed (``rbh[fast]``) the closed-form H and |H|^2, the pole-pair
 sum, the grid maxima and the peak refinement of large batches run as compiled
@@ -55,6 +57,7 @@ __all__ = [
     "receptance_squared",
     "static_deflection",
     "state_matrices",
+    "synchronous_response",
 ]
 
 #: Relative agreement of the modal expansion with the direct solve at the check frequencies.

@@ -38,14 +38,19 @@ def plot_sweep(ds, variable: str | None = None, path=None):
 
     names = ["f_n_hz"] if "f_n_hz" in ds.data_vars else []
     if variable is None:
-        variable = next((v for v in ("peak_amplitude_m_per_n", "support_strain", "unbalance_max_major_m") if v in ds.data_vars), None)
+        defaults = ("peak_amplitude_m_per_n", "support_strain", "unbalance_max_major_m")
+        variable = next((v for v in defaults if v in ds.data_vars), None)
     if variable is not None and variable not in names:
         names.append(variable)
     if not names:
         names = [next(iter(ds.data_vars))]
     keys = [k for k in ds.attrs["varied"].split(", ")]
-    fig = new_figure(figsize=(6.5 * len(names), 4.5))
-    axes = fig.subplots(1, len(names), squeeze=False)[0]
+    speed_panel = "unbalance_major_m" in ds.data_vars  # the orbits over speed beside the maps
+    panels = len(names) + speed_panel
+    fig = new_figure(figsize=(6.5 * panels, 4.5))
+    axes = fig.subplots(1, panels, squeeze=False)[0]
+    if speed_panel:
+        _orbits_over_speed(axes[-1], ds)
     for ax, name in zip(axes, names):
         da = variable_2d(ds, name)
         k0 = ds[keys[0]]
@@ -71,3 +76,29 @@ def plot_sweep(ds, variable: str | None = None, path=None):
     if path is not None:
         save_figure(fig, path)
     return fig
+
+
+def _orbits_over_speed(ax, ds) -> None:
+    """The unbalance node's orbit over speed: its range over the designs, and the designs of least and most
+    worst-case orbit."""
+    node = ds.attrs.get("unbalance_node", str(ds.node.values[0]))
+    major = ds.unbalance_major_m.sel(node=node)
+    flat = major.values.reshape(-1, ds.sizes["speed_hz"]) * 1e6  # designs x speeds, um
+    rpm = ds.speed_rpm.values
+    worst = np.nanmax(flat, axis=1)
+    ax.fill_between(rpm, np.nanmin(flat, axis=0), np.nanmax(flat, axis=0), alpha=0.25, label="range over the designs")
+    ax.plot(rpm, flat[int(np.nanargmin(worst))], label="least worst-case orbit")
+    ax.plot(rpm, flat[int(np.nanargmax(worst))], label="largest worst-case orbit")
+    if "operating_min_rpm" in ds.attrs:
+        ax.axvspan(
+            ds.attrs["operating_min_rpm"], ds.attrs["operating_max_rpm"], color="g", alpha=0.15, label="operating band"
+        )
+    top = np.nanmax(flat)
+    ax.set_yscale("log")
+    if top > 0:  # the response vanishes at rest: five decades below the largest value
+        ax.set_ylim(top * 1e-5, top * 3)
+    ax.set_xlabel("shaft speed [rpm]")
+    ax.set_ylabel(f"orbit semi-major, node {node} [um]")
+    ax.set_title(f"unbalance response ({ds.attrs.get('unbalance', '')}), {flat.shape[0]} designs")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)

@@ -4,7 +4,8 @@
 ``"support.E"`` ...) over a grid or over paired samples and evaluates the
 variants' stacked M, C, K (N, n, n) with the batched kernel
 :mod:`rbh.analysis.batch`: modes, FRF peaks of chosen DOF pairs, static
-deflection and the layers' strain checks.  The arrays keep the design axis
+deflection and the layers' strain checks, the unbalance response over speed
+(:mod:`rbh.study.unbalance`).  The arrays keep the design axis
 first; :func:`to_dataset` wraps them as an :class:`xarray.Dataset` at the
 edge, with one dimension per varied key (grid) or one ``design`` dimension
 (paired), and units in the attributes.
@@ -18,6 +19,7 @@ The pieces, one module each:
 * :mod:`rbh.study.chunk` — :func:`evaluate_chunk`, one chunk of designs (the
   others built one at a time from the configuration, exactly as
   ``rbh.load_machine(...).derive(overrides)`` does);
+* :mod:`rbh.study.unbalance` — the ``unbalance`` output (synchronous response at given speeds);
 * :mod:`rbh.study.dataset` — the xarray wrapping and atomic writing;
 * this module — chunking, the serial or dask run, :func:`sweep`.
 

@@ -11,10 +11,11 @@ eq. 5), and the critical speeds of every design are refined together
 (frequency-dependent or hysteretic layers) go through the one-design
 :func:`rbh.analysis.unbalance.unbalance_response`, design by design.
 
-Forces.  With a lumped (diagonal) M, the links attached to the unbalance node
-carry away from it F + Omega^2 m Q of that node (its equation of motion), and
-the foundation receives the sum of that over every free node: the internal
-links' forces cancel in pairs (Newton's third law), leaving the ground links'.
+Forces.  The links attached to a DOF carry away from it ((K + i Omega C) Q)_j
+= (F + Omega^2 M Q)_j (its equation of motion): for the unbalance node that is
+the force through the bearing, and summed over the x (and the y) DOFs of every
+free node it is the force into the foundation, since the internal links'
+forces cancel in pairs (Newton's third law) and leave the ground links'.
 Both are reported like ``rbh unbalance`` as the semi-major axis of the
 rotating force vector.  The orbit semi-major axes are those of
 :func:`rbh.analysis.synchronous.orbit_axes`.
