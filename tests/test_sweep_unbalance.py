@@ -423,3 +423,19 @@ def test_dask_cluster_gives_the_serial_numbers(grid):
             )
     for name in grid.data_vars:
         np.testing.assert_allclose(ds[name].values, grid[name].values, rtol=1e-12, atol=0, err_msg=name)
+
+
+def test_singular_speed_is_an_input_error():
+    """An undamped rigid-support rotor run exactly at its natural frequency: no finite response, one error."""
+    fn = 135.0  # rev/s; k = (2 pi fn)^2 m in the kernel's own arithmetic: D(2 pi fn) = 0 exactly
+    k = (2 * np.pi * fn) ** 2 * 140.0
+    with pytest.raises(rbh.InputError) as exc:
+        sweep(
+            "paper",
+            {"bearing.k": [k]},
+            outputs=["unbalance"],
+            speeds_hz=np.array([0.5 * fn, fn, 2 * fn]),
+            progress=False,
+            overrides={"support.type": "rigid", "bearing.c": 0.0, "unbalance.eccentricity": "20 um"},
+        )
+    assert exc.value.field == "speeds_hz" and "design 0" in exc.value.expected

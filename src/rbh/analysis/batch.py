@@ -978,6 +978,11 @@ def iterated_modes(M, evaluate, rtol: float = 1e-13, maxiter: int = 100) -> dict
 def synchronous_response(M, C, K, omega, F, max_bytes: int = MAX_BYTES) -> np.ndarray:
     """Steady synchronous response Q = D(omega)^-1 F of every design at every speed (eq. 5).
 
+    Each group of DOFs that no design couples (:func:`blocks`; x and y of an isotropic model) is
+    solved alone: groups of 1 or 2 DOFs by the closed-form inverse (Cramer's rule, a few complex
+    operations per point), larger ones by a batched ``numpy.linalg.solve``; a group without force
+    stays at rest.
+
     Parameters
     ----------
     M, C, K : ndarray (N, n, n)
@@ -987,23 +992,42 @@ def synchronous_response(M, C, K, omega, F, max_bytes: int = MAX_BYTES) -> np.nd
     F : ndarray (N, ns, n) or broadcastable to it
         Complex force amplitudes per design and speed.
     max_bytes : int
-        Largest stacked D (N_slab, ns, n, n) formed at once; designs are taken in slabs of that size.
+        Largest stacked D (N_slab, ns, k, k) of a group formed at once; designs are taken in slabs.
 
     Returns
     -------
     ndarray (N, ns, n), complex
+        Non-finite where D is singular in a group of <= 2 DOFs (the caller checks); a singular
+        larger group raises ``numpy.linalg.LinAlgError``.
     """
     M, C, K = (np.asarray(a) for a in (M, C, K))
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     N, n = K.shape[0], K.shape[-1]
     ns = omega.size
     F = np.broadcast_to(F, (N, ns, n))
-    Q = np.empty((N, ns, n), dtype=complex)
-    # one slab's D, its LU copy and the right-hand sides: ~2.2 (n, n) complex matrices per design and speed
-    slab = max(1, int(max_bytes // max(1, ns * (2 * n * n + 2 * n) * 16)))
+    Q = np.zeros((N, ns, n), dtype=complex)
     w = omega[None, :, None, None]
-    for a in range(0, N, slab):
-        b = min(N, a + slab)
-        D = K[a:b, None] + 1j * w * C[a:b, None] - w**2 * M[a:b, None]
-        Q[a:b] = np.linalg.solve(D, F[a:b, ..., None])[..., 0]
+    loaded = np.any(F != 0, axis=(0, 1))
+    for g in blocks(M, C, K):
+        if not loaded[g].any():
+            continue  # no force on this group: it stays at rest
+        k = len(g)
+        ix = np.ix_(range(N), g, g)
+        Mg, Cg, Kg = M[ix], C[ix], K[ix]
+        # a slab's D, its LU copy (larger groups) and the right-hand sides, complex
+        slab = max(1, int(max_bytes // max(1, ns * (2 * k * k + 2 * k) * 16)))
+        for a in range(0, N, slab):
+            b = min(N, a + slab)
+            D = Kg[a:b, None] + 1j * w * Cg[a:b, None] - w**2 * Mg[a:b, None]
+            f = F[a:b][..., g]
+            if k <= 2:
+                with np.errstate(divide="ignore", invalid="ignore"):  # a singular D: non-finite, as documented
+                    if k == 1:
+                        Q[a:b, :, g[0]] = f[..., 0] / D[..., 0, 0]
+                    else:
+                        det = D[..., 0, 0] * D[..., 1, 1] - D[..., 0, 1] * D[..., 1, 0]
+                        Q[a:b, :, g[0]] = (D[..., 1, 1] * f[..., 0] - D[..., 0, 1] * f[..., 1]) / det
+                        Q[a:b, :, g[1]] = (D[..., 0, 0] * f[..., 1] - D[..., 1, 0] * f[..., 0]) / det
+            else:
+                Q[a:b][..., g] = np.linalg.solve(D, f[..., None])[..., 0]
     return Q

@@ -158,7 +158,19 @@ def batched(p, spec, M, C, K, U, idx, out: dict) -> None:
     unit = _unit_force(p, spec)
     # F (N, ns, n) = U omega^2 unit
     F = (U[:, None] * omega[None, :] ** 2)[:, :, None] * unit
-    Q = batch.synchronous_response(M, C, K, omega, F)
+    try:
+        Q = batch.synchronous_response(M, C, K, omega, F)
+    except np.linalg.LinAlgError:
+        Q = np.full(F.shape, np.nan + 0j)  # named below, with the first design and speed concerned
+    bad = ~np.all(np.isfinite(Q), axis=2)
+    if bad.any():
+        d, k = np.argwhere(bad)[0]
+        raise InputError(
+            "speeds_hz",
+            float(speeds[k]),
+            f"speeds where D(Omega) is regular (design {int(idx[d])} has no finite response at "
+            f"{60 * speeds[k]:.6g} rpm: an undamped resonance, or a free body at rest)",
+        )
     out["unbalance_moment_kg_m"][idx] = U
     _store(p, spec, Q, F, M, omega, idx, out)
 
