@@ -439,3 +439,28 @@ def test_singular_speed_is_an_input_error():
             overrides={"support.type": "rigid", "bearing.c": 0.0, "unbalance.eccentricity": "20 um"},
         )
     assert exc.value.field == "speeds_hz" and "design 0" in exc.value.expected
+
+
+def test_cli_singular_speed_names_the_speed_option(cli):
+    fn = 135.0  # the second of 4 speeds from fn / 2 to 2 fn, exactly
+    k = (2 * np.pi * fn) ** 2 * 140.0
+    r = cli(
+        "sweep",
+        "paper",
+        "--vary",
+        f"bearing.k={k!r}",
+        "--outputs",
+        "unbalance",
+        "--speed",
+        f"{fn / 2!r}:{2 * fn!r}",
+        "--points",
+        "4",
+        "--set",
+        "support.type=rigid",
+        "--set",
+        "bearing.c=0",
+        "--set",
+        "unbalance.eccentricity=20 um",
+    )
+    assert r.returncode == 2
+    assert r.stderr.startswith("rbh: error: --speed: ") and len(r.stderr.strip().splitlines()) == 1, r.stderr

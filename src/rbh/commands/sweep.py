@@ -160,11 +160,16 @@ def run(args) -> int:
     outputs = [o.strip() for o in args.outputs.split(",") if o.strip()]
     speeds, operating = _speeds(args, outputs)
     overrides = [parse_override(text) for text in args.overrides]
-    p = plan(
-        args.config, _vary(args.vary), outputs, args.combine, _pairs(args.pair), None, overrides, speeds, operating
-    )
-    with client_for(args.workers, args.scheduler) as client:
-        ds = to_dataset(p, run_plan(p, args.chunk or CHUNK, client))
+    try:
+        p = plan(
+            args.config, _vary(args.vary), outputs, args.combine, _pairs(args.pair), None, overrides, speeds, operating
+        )
+        with client_for(args.workers, args.scheduler) as client:
+            ds = to_dataset(p, run_plan(p, args.chunk or CHUNK, client))
+    except InputError as exc:
+        if exc.field != "speeds_hz":
+            raise
+        raise InputError("--speed", exc.value, exc.expected) from None  # the library's name of --speed
     png = None
     if plot_path:
         from ..results import figure_png
