@@ -5,7 +5,8 @@ thickness varied from 1.5 to 4 mm:
 
 * loop: :func:`rbh.analysis.unbalance.unbalance_response` per variant on prebuilt systems (the build
   excluded), orbits, forces and refined critical speeds;
-* kernel: :func:`rbh.analysis.batch.synchronous_response` alone on the stacked (N, 4, 4) matrices;
+* kernel: :func:`rbh.analysis.batch.synchronous_response` alone on the stacked (N, 4, 4) matrices, and
+  a batched ``numpy.linalg.solve`` of the whole D (:func:`rbh.analysis.synchronous.solve_synchronous`);
 * end to end: :func:`rbh.study.sweep.sweep` with ``outputs=["unbalance"]`` (variants built over
   arrays, batched solve, batched critical speeds, dataset);
 * the frequency-dependent layer of ``paper_running`` (design by design in both).
@@ -100,6 +101,12 @@ def main() -> None:
             F[:, :, 0], F[:, :, 1] = 1.0, -1j
             w, c, _ = timed(lambda: batch.synchronous_response(M, C, K, 2 * np.pi * speeds, F), a.repeat)
             per(f"{name}: kernel batch.synchronous_response ({a.variants})", (w, c), a.variants)
+            from rbh.analysis.synchronous import solve_synchronous
+
+            w, c, _ = timed(
+                lambda: solve_synchronous(M[:, None], K[:, None], C[:, None], 2 * np.pi * speeds, F), a.repeat
+            )
+            per(f"{name}: batched numpy.linalg.solve of the whole 4x4 D ({a.variants})", (w, c), a.variants)
         end_row = rows[rows.index(loop_row) + 1]
         rows.append(
             (f"{name}: loop / sweep() per variant (wall, CPU)", loop_row[1] / end_row[1], loop_row[2] / end_row[2])

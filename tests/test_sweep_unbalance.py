@@ -226,6 +226,25 @@ def test_batched_kernel_against_a_per_design_solve():
             D = K[d] + 1j * w[s] * C[d] - w[s] ** 2 * M[d]
             np.testing.assert_allclose(Q[d, s], np.linalg.solve(D, F[d, s]), rtol=1e-12)
     np.testing.assert_allclose(batch.synchronous_response(M, C, K, w, F), Q, rtol=1e-14)
+    # speeds per design (N, ns), and a force pattern (n,) broadcast to every point
+    W = w[None, :] * (1 + 0.1 * np.arange(N))[:, None]
+    pattern = np.array([1.0, -1j, 0.0])
+    Qd = batch.synchronous_response(M, C, K, W, pattern)
+    for d in range(N):
+        for s in range(ns):
+            D = K[d] + 1j * W[d, s] * C[d] - W[d, s] ** 2 * M[d]
+            np.testing.assert_allclose(Qd[d, s], np.linalg.solve(D, pattern), rtol=1e-12)
+    # the 2-DOF closed form (x and y of an isotropic model uncoupled) = the full solve
+    system = rbh.load_machine("paper").system()
+    Mp, Cp, Kp = (np.stack([a] * 2) for a in system.constant_matrices())
+    assert batch.blocks(Mp, Cp, Kp) == [[0, 2], [1, 3]]
+    wp = 2 * np.pi * np.linspace(1.0, 150.0, 50)
+    Fp = np.array([1.0, -1j, 0.0, 0.0])
+    full = np.linalg.solve(
+        Kp[:, None] + 1j * wp[None, :, None, None] * Cp[:, None] - wp[None, :, None, None] ** 2 * Mp[:, None],
+        np.broadcast_to(Fp, (2, 50, 4))[..., None],
+    )[..., 0]
+    np.testing.assert_allclose(batch.synchronous_response(Mp, Cp, Kp, wp, Fp), full, rtol=1e-12)
 
 
 def test_chunking_paired_and_pickled_plan_identical():

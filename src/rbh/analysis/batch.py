@@ -987,10 +987,10 @@ def synchronous_response(M, C, K, omega, F, max_bytes: int = MAX_BYTES) -> np.nd
     ----------
     M, C, K : ndarray (N, n, n)
         Stacked constant matrices (K and C may be complex: hysteretic layers).
-    omega : ndarray (ns,)
-        Shaft speeds, rad/s; D = K + i omega C - omega^2 M at each.
+    omega : ndarray (ns,) or (N, ns)
+        Shaft speeds, rad/s, shared by the designs or per design; D = K + i omega C - omega^2 M at each.
     F : ndarray (N, ns, n) or broadcastable to it
-        Complex force amplitudes per design and speed.
+        Complex force amplitudes per design and speed (a pattern (n,) is not copied per point).
     max_bytes : int
         Largest stacked D (N_slab, ns, k, k) of a group formed at once; designs are taken in slabs.
 
@@ -1003,11 +1003,11 @@ def synchronous_response(M, C, K, omega, F, max_bytes: int = MAX_BYTES) -> np.nd
     M, C, K = (np.asarray(a) for a in (M, C, K))
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     N, n = K.shape[0], K.shape[-1]
-    ns = omega.size
+    ns = omega.shape[-1]
+    loaded = np.any(np.asarray(F) != 0, axis=tuple(range(np.ndim(F) - 1)))  # on the input: no broadcast copy
     F = np.broadcast_to(F, (N, ns, n))
     Q = np.zeros((N, ns, n), dtype=complex)
-    w = omega[None, :, None, None]
-    loaded = np.any(F != 0, axis=(0, 1))
+    w = np.broadcast_to(omega, (N, ns))[:, :, None, None]
     for g in blocks(M, C, K):
         if not loaded[g].any():
             continue  # no force on this group: it stays at rest
@@ -1018,7 +1018,8 @@ def synchronous_response(M, C, K, omega, F, max_bytes: int = MAX_BYTES) -> np.nd
         slab = max(1, int(max_bytes // max(1, ns * (2 * k * k + 2 * k) * 16)))
         for a in range(0, N, slab):
             b = min(N, a + slab)
-            D = Kg[a:b, None] + 1j * w * Cg[a:b, None] - w**2 * Mg[a:b, None]
+            wa = w[a:b]
+            D = Kg[a:b, None] + 1j * wa * Cg[a:b, None] - wa**2 * Mg[a:b, None]
             f = F[a:b][..., g]
             if k <= 2:
                 with np.errstate(divide="ignore", invalid="ignore"):  # a singular D: non-finite, as documented

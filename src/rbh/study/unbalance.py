@@ -149,19 +149,19 @@ def batched(p, spec, M, C, K, U, idx, out: dict) -> None:
     """Unbalance response of the constant designs ``idx`` of a chunk (stacked M, C, K, moments U (N,))."""
     from ..analysis import batch
     from ..analysis.criticals import batch_criticals
-    from ..analysis.synchronous import orbit_axes, solve_synchronous
+    from ..analysis.synchronous import orbit_axes
 
     if not idx.size:
         return
     speeds = p.speeds_hz
     omega = 2 * np.pi * speeds
     unit = _unit_force(p, spec)
-    # F (N, ns, n) = U omega^2 unit
-    F = (U[:, None] * omega[None, :] ** 2)[:, :, None] * unit
+    # linear in the force: the response to the pattern, scaled by U omega^2 per design and speed
+    amp = U[:, None] * omega[None, :] ** 2
     try:
-        Q = batch.synchronous_response(M, C, K, omega, F)
+        Q = batch.synchronous_response(M, C, K, omega, unit) * amp[:, :, None]
     except np.linalg.LinAlgError:
-        Q = np.full(F.shape, np.nan + 0j)  # named below, with the first design and speed concerned
+        Q = np.full((M.shape[0], speeds.size, p.n_dofs), np.nan + 0j)  # named below, with the design and speed
     bad = ~np.all(np.isfinite(Q), axis=2)
     if bad.any():
         d, k = np.argwhere(bad)[0]
@@ -172,14 +172,13 @@ def batched(p, spec, M, C, K, U, idx, out: dict) -> None:
             f"{60 * speeds[k]:.6g} rpm: an undamped resonance, or a free body at rest)",
         )
     out["unbalance_moment_kg_m"][idx] = U
-    _store(p, spec, Q, F, M, omega, idx, out)
+    _store(p, spec, Q, amp, unit, M, omega, idx, out)
 
     jx, jy = p.dofs.index(f"x_{spec.node}"), p.dofs.index(f"y_{spec.node}")
 
     def evaluate(ci, s):
         w = 2 * np.pi * np.asarray(s, dtype=float)
-        f = (U[ci] * w**2)[:, None] * unit
-        q = solve_synchronous(M[ci], K[ci], C[ci], w, f)
+        q = batch.synchronous_response(M[ci], C[ci], K[ci], w[:, None], unit)[:, 0] * (U[ci] * w**2)[:, None]
         return orbit_axes(q[:, jx], q[:, jy])[0]
 
     major = orbit_axes(Q[..., jx], Q[..., jy])[0]
@@ -187,7 +186,8 @@ def batched(p, spec, M, C, K, U, idx, out: dict) -> None:
     _store_criticals(p, crit, idx, out)
 
 
-def _store(p, spec, Q, F, M, omega, idx, out: dict) -> None:
+def _store(p, spec, Q, amp, unit, M, omega, idx, out: dict) -> None:
+    """Amplitudes, orbits and forces of response Q (N, ns, n) to the force amp (N, ns) x unit (n,)."""
     from ..analysis.synchronous import orbit_axes, vector_amplitude
 
     nodes = nodes_of(p.dofs)
@@ -195,14 +195,16 @@ def _store(p, spec, Q, F, M, omega, idx, out: dict) -> None:
     for k, node in enumerate(nodes):
         jx, jy = p.dofs.index(f"x_{node}"), p.dofs.index(f"y_{node}")
         out["unbalance_major_m"][idx, :, k] = orbit_axes(Q[..., jx], Q[..., jy])[0]
-    # what the links carry away from each DOF: (K + i omega C) Q = F + omega^2 M Q (its equation of motion)
-    carried = F + omega[None, :, None] ** 2 * np.einsum("dij,dsj->dsi", M, Q)
-    bx, by = p.dofs.index(f"x_{spec.node}"), p.dofs.index(f"y_{spec.node}")
-    out["unbalance_force_bearing_n"][idx] = vector_amplitude(carried[..., [bx, by]])
-    xs = [p.dofs.index(f"x_{node}") for node in nodes]
-    ys = [p.dofs.index(f"y_{node}") for node in nodes]
-    found = np.stack([carried[..., xs].sum(-1), carried[..., ys].sum(-1)], axis=-1)
-    out["unbalance_force_foundation_n"][idx] = vector_amplitude(found)
+    # what the links carry away from the DOFs: (K + i omega C) Q = F + omega^2 M Q (the equations of motion),
+    # for the bearing the unbalance node's x and y, for the foundation the sums over the x and the y DOFs
+    W = np.zeros((4, p.n_dofs))
+    W[0, p.dofs.index(f"x_{spec.node}")] = W[1, p.dofs.index(f"y_{spec.node}")] = 1.0
+    for node in nodes:
+        W[2, p.dofs.index(f"x_{node}")] = W[3, p.dofs.index(f"y_{node}")] = 1.0
+    WM = np.einsum("rk,dkj->djr", W, M)  # (N, n, 4)
+    carried = amp[:, :, None] * (W @ unit) + omega[None, :, None] ** 2 * np.matmul(Q, WM)
+    out["unbalance_force_bearing_n"][idx] = vector_amplitude(carried[..., 0:2])
+    out["unbalance_force_foundation_n"][idx] = vector_amplitude(carried[..., 2:4])
     _headline(p, spec, idx, out)
 
 
