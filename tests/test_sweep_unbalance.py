@@ -483,3 +483,35 @@ def test_cli_singular_speed_names_the_speed_option(cli):
     )
     assert r.returncode == 2
     assert r.stderr.startswith("rbh: error: --speed: ") and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_hysteretic_layer_by_the_one_design_path_and_outputs_independent():
+    """A complex K (compression pad, hysteretic): design by design through unbalance_response.  Asking for
+    other outputs beside it changes none of the unbalance numbers."""
+    over = {"unbalance.eccentricity": "20 um"}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rbh.errors.RbhWarning)
+        ds = sweep(
+            "compression_pad",
+            {"support.thickness": ["2 mm", "4 mm"]},
+            outputs=["unbalance"],
+            overrides=over,
+            speeds_hz=SPEEDS,
+            progress=False,
+        )
+        for j, t in enumerate(["2 mm", "4 mm"]):
+            machine = rbh.load_machine("compression_pad", {**over, "support.thickness": t})
+            assert np.iscomplexobj(machine.system().constant_matrices()[2])
+            _compare(ds.isel({"support.thickness": j}), machine, crit_rtol=1e-12)
+        vary = {"support.thickness": THICK}
+        alone = sweep("paper", vary, outputs=["unbalance"], overrides=GRADE, speeds_hz=SPEEDS, progress=False)
+        every = sweep(
+            "paper",
+            vary,
+            outputs=["modes", "peaks", "static", "frf", "unbalance"],
+            overrides=GRADE,
+            speeds_hz=SPEEDS,
+            progress=False,
+        )
+    for name in alone.data_vars:
+        xr.testing.assert_identical(alone[name], every[name])
