@@ -91,6 +91,7 @@ def test_grid_matches_one_design_unbalance_response(grid):
                 {"support.thickness": rbh.units.parse_quantity(t, "t", "length"), "masses.m_i": float(m[:3])}
             )
             _compare(sel, rbh.load_machine("paper", {**GRADE, "support.thickness": t, "masses.m_i": m}), (24.0, 26.0))
+    assert np.all(grid.unbalance_path.values == 0)
     u = grid.unbalance_moment_kg_m.values
     assert u[0, 0] / u[0, 1] == pytest.approx(120 / 140, rel=1e-14)
 
@@ -122,6 +123,8 @@ def test_frequency_dependent_layer_and_one_by_one_paths():
             speeds_hz=SPEEDS,
             progress=False,
         )
+    assert list(ds.unbalance_path.values) == [1, 1]  # frequency-dependent: one design at a time, and said so
+    assert "frequency" in ds.unbalance_path.attrs["note"]
     for j, t in enumerate(["2 mm", "3 mm"]):
         machine = rbh.load_machine("paper_running", {"support.thickness": t})
         assert not machine.system().is_constant
@@ -135,6 +138,7 @@ def test_frequency_dependent_layer_and_one_by_one_paths():
             speeds_hz=SPEEDS,
             progress=False,
         )
+    assert np.all(one.unbalance_path.values == 0)  # constant designs built one by one: batched all the same
     for i, q in enumerate(["8 kN", "9 kN"]):
         for j, e in enumerate(["10 um", "25 um"]):
             machine = rbh.load_machine("paper", {"load.Q": q, "unbalance.eccentricity": e})
@@ -499,6 +503,7 @@ def test_hysteretic_layer_by_the_one_design_path_and_outputs_independent():
             speeds_hz=SPEEDS,
             progress=False,
         )
+        assert list(ds.unbalance_path.values) == [2, 2]
         for j, t in enumerate(["2 mm", "4 mm"]):
             machine = rbh.load_machine("compression_pad", {**over, "support.thickness": t})
             assert np.iscomplexobj(machine.system().constant_matrices()[2])

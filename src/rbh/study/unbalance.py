@@ -94,6 +94,14 @@ def _short(speeds: np.ndarray) -> str:
     return f"{speeds.size} speeds from {speeds.ravel()[0]:g}"
 
 
+#: Values of the ``unbalance_path`` variable: how a design's response was computed, and why.
+PATHS = (
+    "batched: stacked D(Omega) of constant real designs",
+    "one design: unbalance_response (coefficients depend on frequency)",
+    "one design: unbalance_response (complex, hysteretic, coefficients)",
+)
+
+
 def allocate(p, N: int, out: dict) -> None:
     """Add the unbalance arrays of N designs to ``out`` (NaN where nothing is found)."""
     ns, n, nn = p.speeds_hz.size, p.n_dofs, len(nodes_of(p.dofs))
@@ -105,6 +113,7 @@ def allocate(p, N: int, out: dict) -> None:
         out[k] = np.full(N, np.nan)
     out["unbalance_max_force_foundation_n"] = np.full(N, np.nan)
     out["n_criticals"] = np.zeros(N, dtype=np.int64)
+    out["unbalance_path"] = np.zeros(N, dtype=np.int8)  # PATHS: how each design was solved
     names = ["critical_speed_rpm", "critical_amplification_factor", "critical_peak_major_m"]
     if p.operating is not None:
         names += ["critical_separation_margin", "critical_required_margin", "critical_ok"]
@@ -256,6 +265,7 @@ def one_design(p, machine, system, d: int, out: dict) -> None:
     if spec is None:
         raise InputError("unbalance", None, _MISSING)
     res = unbalance_response(system, spec, p.speeds_hz, p.operating, masses=machine.masses)
+    out["unbalance_path"][d] = 1 if not system.is_constant else 2
     nodes = nodes_of(p.dofs)
     for j, dof in enumerate(p.dofs):
         axis, node = dof.split("_", 1)
@@ -310,6 +320,16 @@ VARIABLES = {
         {"units": "N", "long_name": "largest foundation force in the operating band (grid points)"},
     ),
     "n_criticals": ([], {"units": "1", "long_name": "critical speeds found in the speed range"}),
+    "unbalance_path": (
+        [],
+        {
+            "units": "1",
+            "long_name": "how the design's unbalance response was computed",
+            "flag_values": np.arange(len(PATHS), dtype=np.int8),
+            "flag_meanings": "batched one_design_frequency_dependent one_design_complex",
+            "note": "; ".join(f"{j}: {m}" for j, m in enumerate(PATHS)),
+        },
+    ),
     "critical_speed_rpm": (
         ["critical"],
         {"units": "rev/min", "long_name": "critical speed (refined peak of the orbit)", "note": "NaN: none"},
