@@ -29,7 +29,19 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["allocate", "batched", "check", "nodes_of", "one_design"]
+__all__ = [
+    "PATHS",
+    "add_to_dataset",
+    "allocate",
+    "attributes",
+    "batched",
+    "bytes_per_design",
+    "check",
+    "moments",
+    "nodes_of",
+    "one_design",
+    "result_bytes_per_design",
+]
 
 
 def max_criticals(p) -> int:
@@ -126,7 +138,8 @@ def allocate(p, N: int, out: dict) -> None:
 def bytes_per_design(p) -> int:
     """Working memory of one design's unbalance output in a chunk, bytes (the stacked D is bounded apart)."""
     ns, n, nn = p.speeds_hz.size, p.n_dofs, len(nodes_of(p.dofs))
-    # Q and F (complex), the stored amplitudes, orbits and forces, and the orbit temporaries
+    # the response to the force pattern and its scaled copy (complex), the stored amplitudes, orbits and
+    # forces, and the orbit temporaries
     return ns * (2 * 16 * n + 8 * (n + nn + 2) + 4 * 8 * nn)
 
 
