@@ -520,3 +520,23 @@ def test_hysteretic_layer_by_the_one_design_path_and_outputs_independent():
         )
     for name in alone.data_vars:
         xr.testing.assert_identical(alone[name], every[name])
+
+
+def test_extended_model_batched_matches_one_design():
+    """[model] dofs = "extended" (8 DOFs, groups of more than 2 coupled DOFs): the batched path, = unbalance_response."""
+    over = {"unbalance.eccentricity": "20 um"}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rbh.errors.RbhWarning)
+        ds = sweep(
+            "paper_extended",
+            {"support.thickness": ["2 mm", "3 mm"]},
+            outputs=["unbalance"],
+            overrides=over,
+            speeds_hz=SPEEDS,
+            progress=False,
+        )
+        assert ds.sizes["dof"] == 8 and np.all(ds.unbalance_path.values == 0)
+        for j, t in enumerate(["2 mm", "3 mm"]):
+            _compare(
+                ds.isel({"support.thickness": j}), rbh.load_machine("paper_extended", {**over, "support.thickness": t})
+            )
