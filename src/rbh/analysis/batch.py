@@ -24,7 +24,9 @@ Method (the same equations as the one-design analyses, eqs. 2-5):
   eigenvectors) is solved directly;
 * peaks: local maxima of |H| on the grid, refined by a bracketed regula falsi
   on d|H|^2/domega evaluated analytically (closed form, or poles and residues);
-* static: a batched solve of K(0) q = f.
+* static: a batched solve of K(0) q = f;
+* synchronous (unbalance) response: a batched solve of D(Omega) Q = F over
+  designs and speeds (:func:`synchronous_response`).
 
 With numba installed (``rbh[fast]``) the closed-form H and |H|^2, the pole-pair
 sum, the grid maxima and the peak refinement of large batches run as compiled
@@ -55,6 +57,7 @@ __all__ = [
     "receptance_squared",
     "static_deflection",
     "state_matrices",
+    "synchronous_response",
 ]
 
 #: Relative agreement of the modal expansion with the direct solve at the check frequencies.
@@ -970,3 +973,62 @@ def iterated_modes(M, evaluate, rtol: float = 1e-13, maxiter: int = 100) -> dict
         out[k][~ok] = np.nan
     out["ok"] = ok
     return out
+
+
+def synchronous_response(M, C, K, omega, F, max_bytes: int = MAX_BYTES) -> np.ndarray:
+    """Steady synchronous response Q = D(omega)^-1 F of every design at every speed (eq. 5).
+
+    Each group of DOFs that no design couples (:func:`blocks`; x and y of an isotropic model) is
+    solved alone: groups of 1 or 2 DOFs by the closed-form inverse (Cramer's rule, a few complex
+    operations per point), larger ones by a batched ``numpy.linalg.solve``; a group without force
+    stays at rest.
+
+    Parameters
+    ----------
+    M, C, K : ndarray (N, n, n)
+        Stacked constant matrices (K and C may be complex: hysteretic layers).
+    omega : ndarray (ns,) or (N, ns)
+        Shaft speeds, rad/s, shared by the designs or per design; D = K + i omega C - omega^2 M at each.
+    F : ndarray (N, ns, n) or broadcastable to it
+        Complex force amplitudes per design and speed (a pattern (n,) is not copied per point).
+    max_bytes : int
+        Largest stacked D (N_slab, ns, k, k) of a group formed at once; designs are taken in slabs.
+
+    Returns
+    -------
+    ndarray (N, ns, n), complex
+        Non-finite where D is singular in a group of <= 2 DOFs (the caller checks); a singular
+        larger group raises ``numpy.linalg.LinAlgError``.
+    """
+    M, C, K = (np.asarray(a) for a in (M, C, K))
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    N, n = K.shape[0], K.shape[-1]
+    ns = omega.shape[-1]
+    loaded = np.any(np.asarray(F) != 0, axis=tuple(range(np.ndim(F) - 1)))  # on the input: no broadcast copy
+    F = np.broadcast_to(F, (N, ns, n))
+    Q = np.zeros((N, ns, n), dtype=complex)
+    w = np.broadcast_to(omega, (N, ns))[:, :, None, None]
+    for g in blocks(M, C, K):
+        if not loaded[g].any():
+            continue  # no force on this group: it stays at rest
+        k = len(g)
+        ix = np.ix_(range(N), g, g)
+        Mg, Cg, Kg = M[ix], C[ix], K[ix]
+        # a slab's D, its LU copy (larger groups) and the right-hand sides, complex
+        slab = max(1, int(max_bytes // max(1, ns * (2 * k * k + 2 * k) * 16)))
+        for a in range(0, N, slab):
+            b = min(N, a + slab)
+            wa = w[a:b]
+            D = Kg[a:b, None] + 1j * wa * Cg[a:b, None] - wa**2 * Mg[a:b, None]
+            f = F[a:b][..., g]
+            if k <= 2:
+                with np.errstate(divide="ignore", invalid="ignore"):  # a singular D: non-finite, as documented
+                    if k == 1:
+                        Q[a:b, :, g[0]] = f[..., 0] / D[..., 0, 0]
+                    else:
+                        det = D[..., 0, 0] * D[..., 1, 1] - D[..., 0, 1] * D[..., 1, 0]
+                        Q[a:b, :, g[0]] = (D[..., 1, 1] * f[..., 0] - D[..., 0, 1] * f[..., 1]) / det
+                        Q[a:b, :, g[1]] = (D[..., 0, 0] * f[..., 1] - D[..., 1, 0] * f[..., 0]) / det
+            else:
+                Q[a:b][..., g] = np.linalg.solve(D, f[..., None])[..., 0]
+    return Q
