@@ -57,6 +57,24 @@ _MATRIX_KEYS = {
     "cyx": _ANY,
 }
 
+#: the inline constant material of a layer (rbh.support.layer.read_layer_common)
+_MATERIAL_KEYS = {"E": _POSITIVE, "nu": _NU, "eta": _NONNEGATIVE, "bulk_modulus": _POSITIVE}
+#: layers whose stiffness law is evaluated over arrays by their module's ``stiffness_array``
+_LAYERS = ("compression-pad", "bushing")
+
+#: the static checks (rbh.support.*.strains) of the layers above, evaluated by their module's ``strains_array``
+_LAYER_CHECKS = {
+    "compression-pad": (
+        "strain",
+        "compressive_strain",
+        "shear_strain",
+        "bond_edge_shear_strain",
+        "compressive_stress_pa",
+        "shear_stress_pa",
+    ),
+    "bushing": ("strain", "nominal_strain", "bond_shear_strain", "projected_stress_pa", "peak_pressure_pa"),
+}
+
 #: Vectorised fields: (section, component type) -> {key: range rule}.  ``masses`` has no type.
 VECTOR_FIELDS: dict[tuple[str, str | None], dict[str, tuple]] = {
     ("masses", None): {"m_i": _POSITIVE, "m_o": _POSITIVE},
@@ -68,6 +86,20 @@ VECTOR_FIELDS: dict[tuple[str, str | None], dict[str, tuple]] = {
         "eta": _NONNEGATIVE,
     },
     ("support", "explicit"): {**_MATRIX_KEYS, "thickness": _POSITIVE},
+    ("support", "compression-pad"): {
+        "thickness": _POSITIVE,
+        "width": _POSITIVE,
+        "length": _POSITIVE,
+        "diameter": _POSITIVE,
+        **_MATERIAL_KEYS,
+    },
+    ("support", "bushing"): {
+        "thickness": _POSITIVE,
+        "length": _POSITIVE,
+        "inner_radius": _POSITIVE,
+        "inner_diameter": _POSITIVE,
+        **_MATERIAL_KEYS,
+    },
     ("bearing", "linear"): dict(_MATRIX_KEYS),
 }
 
@@ -130,14 +162,17 @@ class ArrayBuilder:
         kinds = _kinds(machine)
         if kinds["bearing"] != "linear":
             return f"bearing.model = {kinds['bearing']!r} (K_b from its own law: built design by design)"
-        if kinds["support"] not in ("shear-pad", "explicit", "rigid"):
+        if kinds["support"] not in ("shear-pad", "explicit", "rigid") + _LAYERS:
             return f"support.type = {kinds['support']!r} (its law is evaluated design by design)"
+        s = machine.raw.get("support", {})
         for key in keys:
             section, _, name = str(key).partition(".")
             kind = kinds.get(section, "?")
             rules = VECTOR_FIELDS.get((section, kind))
             if rules is None or name not in rules:
                 return f"{key} ({section} {kind!r}: vectorised keys " + _listing(section, kind) + ")"
+            if kind in _LAYERS and name in _MATERIAL_KEYS and any(k in s for k in ("material", "temperature")):
+                return f"{key}: the layer's material is not inline E, nu (or bulk_modulus), eta"
             value = _entry(machine.raw, key)
             if section == "support" and name == "eta" and value is None:
                 continue  # the default loss factor 0: the key may be added
@@ -149,6 +184,11 @@ class ArrayBuilder:
                 return "the layer's material is not inline E, nu, eta"
             if machine.support.damping_law == "hysteretic":
                 return "support.damping = 'hysteretic' (a complex K: solved design by design)"
+        if kinds.get("support") in _LAYERS:
+            if machine.support.damping_law == "hysteretic":
+                return "support.damping = 'hysteretic' (a complex K: solved design by design)"
+            if not machine.support.material.is_constant:
+                return "the layer's material depends on frequency (solved design by design)"
         from ..system import Coefficient2x2
 
         for section in ("bearing", "support"):
@@ -180,7 +220,80 @@ class ArrayBuilder:
             )
         if _kinds(machine).get("support") == "explicit" and support.thickness is not None:
             out["support.thickness"] = float(support.thickness)
+        kind = _kinds(machine).get("support")
+        if kind in _LAYERS:
+            out["support.thickness"] = float(support.thickness)
+            if kind == "compression-pad":
+                out["support.width"] = float(support.width)
+                if support.length is not None:
+                    out["support.length"] = float(support.length)
+            else:
+                out["support.inner_radius"] = float(support.inner_radius)
+                out["support.length"] = float(support.length)
+            mat = support.material
+            for name in ("E", "eta", "nu", "bulk_modulus"):
+                v = getattr(mat, name, None)
+                if v is not None:
+                    out[f"support.{name}"] = float(v)
         return out
+
+    def _layer(self, vals, N: int) -> dict:
+        """The compression pad's or bushing's sizes (m) and 0 Hz moduli (E*, G*, 1/K*) of every design."""
+        kind = _kinds(self.machine)["support"]
+        support = self.machine.support
+        base = self._base
+
+        def get(name):
+            return vals.get(f"support.{name}", base.get(f"support.{name}"))
+
+        raw = self.machine.raw.get("support", {})
+        if any(f"support.{k}" in vals for k in _MATERIAL_KEYS):
+            # the inline material's moduli as rbh.material_laws.Material.moduli computes them
+            E = get("E") * (1 + 1j * np.asarray(get("eta"), dtype=float))
+            if "support.bulk_modulus" in base:
+                K = np.asarray(get("bulk_modulus"), dtype=float)
+                G = 3.0 * K * E / (9.0 * K - E)
+                Kc = (1.0 / K) * np.ones_like(E)
+            else:
+                nu = np.asarray(get("nu"), dtype=float)
+                G = E * (0.5 / (1.0 + nu))
+                Kc = 3.0 * (1.0 - 2.0 * nu) / E
+        else:
+            m0 = support.material.moduli(0.0)
+            E, G, Kc = m0.E[0], m0.G[0], m0.bulk_compliance[0]
+        out = {"E": E, "G": G, "Kc": Kc, "thickness": get("thickness")}
+        if kind == "compression-pad":
+            width = vals.get("support.diameter", vals.get("support.width", base["support.width"]))
+            if support.shape == "disc":
+                length = None
+            elif "support.length" in vals:
+                length = vals["support.length"]
+            elif "length" in raw:
+                length = base["support.length"]
+            else:
+                length = width  # the reader's default: a square of side width
+            out.update(width=width, length=length)
+        else:
+            a = vals["support.inner_diameter"] / 2 if "support.inner_diameter" in vals else get("inner_radius")
+            out.update(inner_radius=a, length=get("length"))
+        return {k: (v if v is None else np.broadcast_to(v, (N,))) for k, v in out.items()}
+
+    def _layer_stiffness(self, layer) -> np.ndarray:
+        """Complex (k*_x, k*_y) (N, 2) of the designs' layers (their module's ``stiffness_array``)."""
+        support = self.machine.support
+        if _kinds(self.machine)["support"] == "compression-pad":
+            from ..support.compression_pad import stiffness_array
+
+            return stiffness_array(
+                layer["E"], layer["G"], layer["Kc"], shape=support.shape, law=support.law, width=layer["width"],
+                length=layer["length"], thickness=layer["thickness"], pads_x=support.pads_x, pads_y=support.pads_y,
+            )
+        from ..support.bushing import stiffness_array
+
+        return stiffness_array(
+            layer["G"], layer["Kc"], law=support.law, inner_radius=layer["inner_radius"],
+            thickness=layer["thickness"], length=layer["length"],
+        )
 
     # ------------------------------------------------------------------ the build
     def matrices(self, values: Mapping[str, np.ndarray], overrides_of: Callable[[int], list]):
@@ -228,6 +341,15 @@ class ArrayBuilder:
             blocks["support"] = (_diag(k0.real), _diag(c))
         elif kinds.get("support") == "explicit" and any(k.startswith("support.") for k in self.keys):
             blocks["support"] = self._matrix_blocks("support", vals, N)
+        elif kinds.get("support") in _LAYERS and any(k.startswith(("support.", "masses.")) for k in self.keys):
+            from ..support.layer import viscous_damping_array
+
+            self._refuse_layer(vals, N, overrides_of)
+            layer = self._layer(vals, N)
+            k0 = self._layer_stiffness(layer)
+            c = viscous_damping_array(k0, support.damping_law, support.omega_n, m_i, m_o)
+            blocks["support"] = (_diag(k0.real), _diag(c))
+            blocks["layer"] = layer
         M, C, K = self._assemble(blocks, {"i": m_i, "o": m_o}, N)
         from ..checks import constant_systems_ok
 
@@ -237,6 +359,24 @@ class ArrayBuilder:
             raise InputError("vary", dict(overrides_of(int(bad[0]))), "a variant with finite, representable matrices")
         self._warn(vals, N, overrides_of)
         return M, C, K, {"blocks": blocks, "values": vals}
+
+    def _layer_warnings(self, vals, N: int) -> list:
+        return _layer_warning_masks(self, vals, N)
+
+    def _refuse_layer(self, vals, N: int, overrides_of) -> None:
+        """The rules between fields of a layer's inline material: 9 K > E (1 + eta^2) (a positive G')."""
+        if "support.bulk_modulus" not in self._base or not any(f"support.{k}" in vals for k in _MATERIAL_KEYS):
+            return
+
+        def get(name):
+            return np.broadcast_to(vals.get(f"support.{name}", self._base.get(f"support.{name}", 0.0)), (N,))
+
+        E, eta, K = get("E"), get("eta"), get("bulk_modulus")
+        bad = ~(9.0 * K > E * (1.0 + eta**2))
+        if np.any(bad):
+            j = int(np.flatnonzero(bad)[0])
+            self.rebuild(overrides_of(j))  # the one-design path raises the user's error for this design
+            raise InputError("support.bulk_modulus", float(K[j]), f"a bulk modulus > {E[j] * (1 + eta[j] ** 2) / 9:.6g} Pa")
 
     def _matrix_blocks(self, section: str, vals, N: int):
         base = getattr(self.machine, section)
@@ -286,6 +426,8 @@ class ArrayBuilder:
             return {("support", "strain"), ("support", "stress_pa"), ("support", "allowable_strain")}
         if kind == "explicit" and self.machine.support.thickness is not None:
             return {("support", "strain")}
+        if kind in _LAYERS:
+            return {("support", name) for name in _LAYER_CHECKS[kind] + ("allowable_strain",)}
         return set()
 
     def link_checks(self, deflection: Mapping[str, np.ndarray], links: Mapping) -> dict:
@@ -325,7 +467,44 @@ class ArrayBuilder:
                 )
         elif kind == "explicit" and self.machine.support.thickness is not None:
             out[("support", "strain")] = mag / get("support.thickness")
+        elif kind in _LAYERS:
+            support = self.machine.support
+            layer = links["blocks"].get("layer") or self._layer({}, N)
+            Kb = np.broadcast_to(links["blocks"]["support"][0], (N, 2, 2))
+            if kind == "compression-pad":
+                from ..support.compression_pad import strains_array
+
+                checks = strains_array(
+                    d, layer["E"], layer["G"], layer["Kc"], shape=support.shape, law=support.law,
+                    width=layer["width"], length=layer["length"], thickness=layer["thickness"],
+                    pads_x=support.pads_x, pads_y=support.pads_y,
+                )
+            else:
+                from ..support.bushing import strains_array
+
+                checks = strains_array(
+                    d, np.einsum("nij,nj->ni", Kb, d), layer["G"], layer["Kc"], law=support.law,
+                    inner_radius=layer["inner_radius"], thickness=layer["thickness"], length=layer["length"],
+                )
+            allowable = float(support.allowable_strain)
+            out.update({("support", k): v for k, v in checks.items()})
+            out[("support", "allowable_strain")] = np.full(N, allowable)
+            self._warn_strain(checks["strain"], allowable, kind, N)
         return out
+
+    def _warn_strain(self, strain, allowable: float, kind: str, N: int) -> None:
+        over = strain > allowable
+        if np.any(over):
+            j = int(np.flatnonzero(over)[0])
+            count = int(over.sum())
+            warnings.warn(
+                (f"{count} warnings like this one in {N} designs: " if count > 1 else "")
+                + f"support ({kind}): static design strain {strain[j]:.4g} exceeds the allowable strain "
+                f"{allowable:g} (polyurethane creeps under sustained strain and heats under vibration; set "
+                "support.allowable_strain to change the limit)",
+                ValidityWarning,
+                stacklevel=4,
+            )
 
     # ------------------------------------------------------------------ warnings
     def _warn(self, vals, N: int, overrides_of) -> None:
@@ -353,7 +532,11 @@ class ArrayBuilder:
             t = vals.get("support.thickness", self._base["support.thickness"])
             a = vals.get("support.area", self._base["support.area"])
             masks.append(np.broadcast_to(t > np.sqrt(a), (N,)))
-        for mask in masks:
+        # (mask, text): a design of the mask is rebuilt and only its warnings containing the text are shown
+        masks = [(m, None) for m in masks]
+        if _kinds(self.machine).get("support") in _LAYERS and any(k.startswith("support.") for k in vals):
+            masks += self._layer_warnings(vals, N)
+        for mask, match in masks:
             mask = np.broadcast_to(mask, (N,))
             count = int(np.count_nonzero(mask))
             if not count:
@@ -364,9 +547,55 @@ class ArrayBuilder:
                 self.rebuild(overrides_of(j))
             for w in caught:
                 text = str(w.message)
+                if match is not None and match not in text:
+                    continue
                 if count > 1:
                     text = f"{count} warnings like this one in {N} designs: {text}"
                 warnings.warn(text, w.category, stacklevel=3)
+
+
+def _layer_warning_masks(builder, vals, N: int) -> list:
+    """(mask, text) of the warnings a compression pad or bushing design gives (plausibility and validity)."""
+    support = builder.machine.support
+    kind = _kinds(builder.machine)["support"]
+    raw = builder.machine.raw.get("support", {})
+    layer = builder._layer(vals, N)
+    t = layer["thickness"]
+    out = []
+    if "support.thickness" in vals or any(f"support.{k}" in vals for k in ("width", "length", "diameter",
+                                                                              "inner_radius")):
+        # rbh.plausibility: a layer thicker than a size the configuration gives
+        sizes = [layer[k] for k in ("width", "length", "inner_radius") if k in layer and layer[k] is not None
+                 and (k in raw or (k == "width" and "diameter" in raw))]
+        if kind == "bushing" and "inner_radius" not in raw:
+            sizes = [layer["length"]] if "length" in raw else []
+        if sizes:
+            out.append((np.any([t > z for z in sizes], axis=0), "a layer thicker than its own size"))
+    if "support.bulk_modulus" in vals or ("support.bulk_modulus" in builder._base and "support.E" in vals):
+        K = np.broadcast_to(vals.get("support.bulk_modulus", builder._base["support.bulk_modulus"]), (N,))
+        out.append((3.0 * K < np.real(layer["E"]), "negative Poisson's ratio"))
+    if kind == "compression-pad":
+        from ..support.compression_pad import LAW_TOLERANCE, apparent_modulus_array
+
+        w, L = layer["width"], layer["length"]
+        S = w / (4 * t) if support.shape == "disc" else w * L / (2 * (w + L) * t)
+        args = (layer["E"], layer["G"], layer["Kc"], support.shape, w, L, t)
+        gl = apparent_modulus_array("gent-lindley", *args).real
+        tl = apparent_modulus_array("thin-layer", *args).real
+        out.append((S < 1, "shape factor S"))
+        out.append((np.abs(gl / tl - 1) > LAW_TOLERANCE, "Gent-Lindley modulus differs"))
+    else:
+        from ..support import bushing as bu
+
+        a, L = layer["inner_radius"], layer["length"]
+        if support.law == "long":
+            fin = bu.thin_layer_bush_stiffness(layer["G"], layer["Kc"], a, t, L).real
+            inf = bu.thin_layer_bush_stiffness(layer["G"], layer["Kc"], a, t, L, infinite=True).real
+            out.append((1 - fin / inf > bu.END_TOLERANCE, "ignores the free ends"))
+        else:
+            out.append((t / a > bu.THIN_RADIUS_LIMIT, "not a thin layer"))
+            out.append((t / L > bu.THIN_LENGTH_LIMIT, "too short for thin-layer theory"))
+    return out
 
 
 def _kinds(machine) -> dict[str, str | None]:

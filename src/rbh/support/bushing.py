@@ -296,3 +296,73 @@ def from_config(fields: Fields) -> Bushing:
     L = fields.quantity("length", "length", positive=True)
     law = fields.choice("law", LAWS, "thin-layer")
     return Bushing(inner_radius=a, thickness=t, length=L, law=law, **common)
+
+
+# --------------------------------------------------------------------------- many bushes at once (sweeps)
+def _log_term_array(a, b) -> np.ndarray:
+    """:func:`_log_term` over arrays (the same series below b / a - 1 = 1e-2)."""
+    a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    e = b / a - 1
+    coeffs = (2 / 3, -1 / 3, 7 / 30, -11 / 60, 16 / 105, -11 / 84, 29 / 252)
+    series = a**2 * sum(c * e ** (j + 3) for j, c in enumerate(coeffs))
+    return np.where(e < 1e-2, series, (a**2 + b**2) * np.log1p(e) - (b**2 - a**2))
+
+
+def stiffness_array(G, bulk_compliance, *, law, inner_radius, thickness, length) -> np.ndarray:
+    """Complex (k*_x, k*_y) (N, 2), N/m, of N bushes on constant materials (0 Hz moduli).
+
+    The array form of :meth:`Bushing.radial_stiffness` for sweeps
+    (:mod:`rbh.study.variants`): G, bulk_compliance and the sizes are arrays
+    (N,) or scalars.  :func:`thin_layer_bush_stiffness` is elementwise already;
+    the long law's D uses :func:`_log_term_array`.
+    """
+    a = np.asarray(inner_radius, dtype=float)
+    t = np.asarray(thickness, dtype=float)
+    L = np.asarray(length, dtype=float)
+    G = np.atleast_1d(np.asarray(G, dtype=complex))
+    Kc = np.asarray(bulk_compliance, dtype=complex)
+    if law == "long":
+        b = a + t
+        r = G * Kc / (1 - 2 * G * Kc / 3)
+        D = _log_term_array(a, b)
+        k = (
+            4 * np.pi * G * L * (1 + 2 * r) * (1 + 3 * r) * (a**2 + b**2)
+            / ((1 + 3 * r) ** 2 * D + 4 * r * (1 + 2 * r) * (b**2 - a**2))
+        )
+    else:
+        k = thin_layer_bush_stiffness(G, Kc, a, t, L)
+    k = np.atleast_1d(k)
+    return np.stack([k, k], axis=-1)
+
+
+def strains_array(deflection, force, G, bulk_compliance, *, law, inner_radius, thickness, length) -> dict:
+    """:meth:`Bushing.strains` of N bushes: each value (N,), from deflections and forces (N, 2) and 0 Hz moduli."""
+    G = np.atleast_1d(np.asarray(G, dtype=complex))
+    Kc = np.asarray(bulk_compliance, dtype=complex)
+    a = np.asarray(inner_radius, dtype=float)
+    t = np.asarray(thickness, dtype=float)
+    L = np.asarray(length, dtype=float)
+    d = np.hypot(deflection[:, 0], deflection[:, 1])
+    R = a + t / 2
+    mu = _mu(G, Kc, R, t)
+    amp = (1 - 2 * G * Kc / 3) * 12 * G / (t**3 * mu**2)
+    ends = np.zeros(d.shape)
+    if law == "thin-layer":
+        y = mu * L / 2
+        far = np.abs(y.real) >= 700
+        amp = amp * (1 - np.where(far, 0.0, 1 / np.cosh(np.where(far, 0.0, y))))
+        big = np.abs(y.real) >= 20
+        tanh = np.where(big, 1.0, np.tanh(np.where(big, 0.0, y)))
+        ends = (6 * d * tanh / (t**2 * mu)).real
+    circ = t / (2 * G.real) * amp.real / R * d
+    nominal = d / t
+    bond = np.maximum(circ, ends)
+    N = d.shape[0]
+    out = {
+        "strain": nominal + bond,
+        "nominal_strain": nominal,
+        "bond_shear_strain": bond,
+        "projected_stress_pa": np.hypot(force[:, 0], force[:, 1]) / (2 * a * L),
+        "peak_pressure_pa": amp.real * d,
+    }
+    return {k: np.broadcast_to(v, (N,)).astype(float) for k, v in out.items()}

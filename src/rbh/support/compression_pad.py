@@ -567,3 +567,128 @@ def from_config(fields: Fields) -> CompressionPad:
         if exc.field.startswith("support.") and fields.path != "support":
             raise InputError(fields.path + exc.field[len("support") :], exc.value, exc.expected) from None
         raise
+
+
+# --------------------------------------------------------------------------- many pads at once (sweeps)
+#: complex terms of the rectangle's end series evaluated at once by :func:`pressure_rectangle_array`
+_ARRAY_BLOCK = 1 << 20
+
+
+def pressure_rectangle_array(G, bulk_compliance, width, length, thickness) -> np.ndarray:
+    """:func:`pressure_rectangle` at 0 Hz for N rectangles of their own sides and thickness: (N,) complex, Pa.
+
+    Every argument is an array (N,) or a scalar.  Each design's end series
+    is cut where :func:`pressure_rectangle` cuts it (64 + 4 ceil(|beta| a / pi)
+    terms, from its own beta and short side a) and summed term by term, so a
+    value equals the one-pad law's to round-off (the one-pad law sums the far
+    terms by an expansion that equals the same truncated series to ~1e-16).
+    The terms are evaluated in blocks of at most ``_ARRAY_BLOCK`` (memory is
+    bounded whatever N and series length).
+    """
+    G, Kc, w, l, t = np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(v, dtype=c)) for v, c in ((G, complex), (bulk_compliance, complex),
+                                                              (width, float), (length, float), (thickness, float)))
+    )
+    a, b = np.minimum(w, l), np.maximum(w, l)
+    beta2 = 12 * G * Kc / t**2
+    beta = np.sqrt(beta2)
+    strip = a**2 / 12 * _h(beta * a / 2)
+    n = _rect_terms(np.abs(beta) * a)
+    ends = np.zeros(G.shape, dtype=complex)
+    order = np.argsort(n, kind="stable")  # designs of similar series length share a block
+    start = 0
+    while start < order.size:
+        stop = start + 1
+        while stop < order.size and (stop + 1 - start) * n[order[stop]] <= _ARRAY_BLOCK:
+            stop += 1
+        rows = order[start:stop]
+        nt = int(n[rows].max())
+        m = 2 * np.arange(nt) + 1.0
+        ar, br = a[rows, None], b[rows, None]
+        g2 = beta2[rows, None] + (m[None, :] * math.pi / ar) ** 2
+        gam = np.sqrt(g2)
+        term = 16 / ((m[None, :] * math.pi) ** 2 * br) / (g2 * gam) * _tanh(gam * (br / 2))
+        term[m[None, :] > 2 * n[rows, None] - 1] = 0.0  # each design's own series length
+        ends[rows] = term.sum(axis=1)
+        start = stop
+    return 12 * G / t**2 * (strip - ends)
+
+
+def apparent_modulus_array(law, E, G, bulk_compliance, shape, width, length, thickness) -> np.ndarray:
+    """E_c (N,) complex, Pa, of ``law`` for N pads: :func:`apparent_modulus` over arrays of moduli and sizes.
+
+    ``length`` is ignored for a disc (``width`` is its diameter).  The disc's
+    closed form and Gent-Lindley's are elementwise already; the rectangle's
+    series is :func:`pressure_rectangle_array`.
+    """
+    G = np.atleast_1d(np.asarray(G, dtype=complex))
+    Kc = np.asarray(bulk_compliance, dtype=complex)
+    width, thickness = np.asarray(width, dtype=float), np.asarray(thickness, dtype=float)
+    if law == "gent-lindley":
+        L = None if shape == "disc" else np.asarray(length, dtype=float)
+        S = width / (4 * thickness) if shape == "disc" else width * L / (2 * (width + L) * thickness)
+        return gent_lindley_modulus(E, Kc, S)
+    if shape == "disc":
+        p = pressure_disc(G, Kc, width, thickness)
+    else:
+        p = pressure_rectangle_array(G, Kc, width, length, thickness)
+    return 2 * G + (1 - 2 * G * Kc / 3) * p
+
+
+def stiffness_array(E, G, bulk_compliance, *, shape, law, width, length, thickness, pads_x, pads_y) -> np.ndarray:
+    """Complex (k*_x, k*_y) (N, 2), N/m, of N compression pads on constant materials (0 Hz moduli).
+
+    The array form of :meth:`CompressionPad.stiffness_from_moduli` for sweeps
+    (:mod:`rbh.study.variants`): E, G, bulk_compliance (complex, Pa, 1/Pa) and
+    the sizes (m) are arrays (N,) or scalars; ``pads_x``, ``pads_y``,
+    ``shape``, ``law`` are one value for all designs.
+    """
+    Ec = apparent_modulus_array(law, E, G, bulk_compliance, shape, width, length, thickness)
+    width, thickness = np.asarray(width, dtype=float), np.asarray(thickness, dtype=float)
+    area = math.pi * width**2 / 4 if shape == "disc" else width * np.asarray(length, dtype=float)
+    a_t = area / thickness
+    G = np.asarray(G, dtype=complex)
+    kx = (pads_x * Ec + pads_y * G) * a_t
+    ky = (pads_y * Ec + pads_x * G) * a_t
+    return np.stack(np.broadcast_arrays(kx, ky), axis=-1)
+
+
+def strains_array(deflection, E, G, bulk_compliance, *, shape, law, width, length, thickness, pads_x, pads_y) -> dict:
+    """:meth:`CompressionPad.strains` of N pads: each value (N,), from deflections (N, 2) in m and 0 Hz moduli."""
+    G = np.asarray(G, dtype=complex)
+    Kc = np.asarray(bulk_compliance, dtype=complex)
+    t = np.asarray(thickness, dtype=float)
+    w = np.asarray(width, dtype=float)
+    Ec = apparent_modulus_array(law, E, G, Kc, shape, w, length, t).real
+    beta = np.sqrt(12 * G * Kc / t**2)
+    if shape == "disc":
+        grad = (12 * G / t**2 * (w / 2) * _q_disc(np.atleast_1d(beta * (w / 2)))).real
+    else:
+        a = np.minimum(w, np.asarray(length, dtype=float))
+        z = np.atleast_1d(beta * a / 2)
+        tiny = np.abs(z) < 1e-8
+        ratio = np.where(tiny, 1.0 + 0j, _tanh(np.where(tiny, 1.0, z)) / np.where(tiny, 1.0, z))
+        grad = (12 * G / t**2 * (a / 2) * ratio).real
+    Gr = G.real
+    edge_per_strain = t / (2 * Gr) * grad
+    d = np.asarray(deflection, dtype=float)
+    dx, dy = np.abs(d[:, 0]), np.abs(d[:, 1])
+    groups = []
+    if pads_y:
+        groups.append((dy / t, dx / t))
+    if pads_x:
+        groups.append((dx / t, dy / t))
+    comp = np.max([g[0] for g in groups], axis=0)
+    shear = np.max([g[1] for g in groups], axis=0)
+    edge = np.max([edge_per_strain * g[0] for g in groups], axis=0)
+    design = np.max([np.maximum(g[0], edge_per_strain * g[0] + g[1]) for g in groups], axis=0)
+    N = d.shape[0]
+    out = {
+        "strain": design,
+        "compressive_strain": comp,
+        "shear_strain": shear,
+        "bond_edge_shear_strain": edge,
+        "compressive_stress_pa": Ec * comp,
+        "shear_stress_pa": Gr * shear,
+    }
+    return {k: np.broadcast_to(v, (N,)).astype(float) for k, v in out.items()}
