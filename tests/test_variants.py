@@ -188,11 +188,11 @@ def test_implausible_values_warn_once_with_a_count():
     "config,overrides,keys",
     [
         ("compression_pad", {}, ["support.thickness"]),
-        ("bearing_6312", {}, ["masses.m_i"]),  # a Hertz bearing: K_b from the load, design by design
+        ("bearing_6312", {}, ["bearing.pitch_diameter"]),  # a Hertz bearing's other geometry: design by design
         ("paper_extended", {}, ["support.thickness"]),
         ("paper", {"support.damping": "hysteretic"}, ["support.thickness"]),
         ("paper", {}, ["support.temperature"]),
-        ("paper", {}, ["load.Q"]),
+        ("paper", {}, ["load.node"]),
         ("paper", {}, ["bearing.kx"]),  # not in the base: the reader's own rule (k or kx/ky) decides
     ],
 )

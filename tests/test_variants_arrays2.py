@@ -278,3 +278,184 @@ def test_a_material_table_allows_geometry_keys_only():
     assert variants.ArrayBuilder.reason(machine, ["support.thickness"]) is None
     assert "inline" in variants.ArrayBuilder.reason(machine, ["support.E"])
     _compare(raw, {"support.thickness": [1e-3, 3e-3], "support.width": [0.05, 0.1]})
+
+
+# ----------------------------------------------------------------------------- Hertz bearings, load.Q
+HERTZ, _ = read_config("bearing_6312")
+
+
+def _roller():
+    raw = copy.deepcopy(HERTZ)
+    raw["bearing"] = {
+        "model": "hertz",
+        "type": "roller",
+        "Z": 14,
+        "roller_diameter": "14 mm",
+        "roller_length": "14 mm",
+        "pitch_diameter": "90 mm",
+        "clearance": "10 um",
+        "c": "8300 N*s/m",
+    }
+    return raw
+
+
+def _hertz_with(**bearing):
+    raw = copy.deepcopy(HERTZ)
+    raw["bearing"].update(bearing)
+    return raw
+
+
+HERTZ_CASES = [
+    # light to heavy loads (above the ISO 76 contact-pressure limit), preload to play
+    (HERTZ, {"load.Q": [1.0, 900.0, 9000.0, 3e5], "bearing.clearance": [-30e-6, 0.0, 5e-6, 40e-6]}),
+    (HERTZ, {"bearing.Z": [3, 7, 8, 9], "bearing.ball_diameter": [0.005, 0.015, 0.022225, 0.033]}),
+    (HERTZ, {"load.Q": [0.0, 50.0], "bearing.clearance": [-20e-6, -1e-6]}),  # no load on a preloaded bearing
+    (HERTZ, {"load.angle": [0.0, 0.3, np.pi / 2, 2.0, 3 * np.pi / 2], "load.Q": [2000.0, 20000.0]}),
+    (_hertz_with(cage_angle="10 deg", cage_samples=5), {"load.Q": [500.0, 9000.0], "bearing.Z": [5, 8]}),
+    (_hertz_with(cx="8000 N*s/m", cy="9000 N*s/m", c=None), {"bearing.cx": [0.0, 1e4], "load.Q": [100.0, 1e4]}),
+    (_roller(), {"load.Q": [10.0, 9000.0, 1e5], "bearing.clearance": [-20e-6, 0.0, 50e-6]}),
+    (_roller(), {"bearing.Z": [6, 14, 16], "bearing.roller_diameter": [0.008, 0.0175]}),
+    (HERTZ, {"load.Q": [1000.0, 9000.0], "support.thickness": [1.5e-3, 4e-3], "masses.m_i": [100.0, 180.0]}),
+]
+for _raw, _ in HERTZ_CASES:
+    if _raw["bearing"].get("c", 0) is None:
+        del _raw["bearing"]["c"]
+
+
+@pytest.mark.parametrize("raw,vary", HERTZ_CASES, ids=[",".join(v) for _, v in HERTZ_CASES])
+def test_hertz_matrices_match_the_one_design_build(raw, vary):
+    _compare(raw, vary)
+
+
+def test_linear_bearing_load_sweep_static_matches_rbh_static():
+    vary = {"load.Q": [0.0, 4000.0, 9000.0, 20000.0], "load.angle": [0.0, np.pi / 3, np.pi / 2]}
+    machine = rbh.load_machine("paper")
+    assert variants.ArrayBuilder.reason(machine, list(vary)) is None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rbh.errors.RbhWarning)
+        ds = sweep("paper", vary, outputs=["modes", "static"], progress=False)
+        for a, Q in enumerate(vary["load.Q"]):
+            for b, angle in enumerate(vary["load.angle"]):
+                system = rbh.load_machine("paper", {"load.Q": Q, "load.angle": angle}).system()
+                st = rbh.static(system)
+                got = ds.static_displacement_m.values[a, b]
+                want = np.array([st[d] for d in system.dofs])
+                assert np.max(np.abs(got - want)) <= 1e-10 * max(np.max(np.abs(want)), 1e-300)
+                assert _rel(ds.support_strain.values[a, b] + 1e-300, st.links["support"].checks["strain"] + 1e-300) < 1e-10
+
+
+def test_hertz_sweep_matches_the_one_design_analyses(monkeypatch):
+    vary = {"load.Q": [800.0, 9000.0, 40000.0], "bearing.clearance": [-10e-6, 0.0, 20e-6]}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rbh.errors.RbhWarning)
+        fast = sweep("bearing_6312", vary, outputs=["modes", "peaks"], progress=False)
+        monkeypatch.setattr(variants, "builder_for", lambda p: None)
+        slow = sweep("bearing_6312", vary, outputs=["modes", "peaks"], progress=False)
+        # an independent check of one design: rbh.modal of the one-design system
+        m = rbh.modal(rbh.load_machine("bearing_6312", {"load.Q": 40000.0, "bearing.clearance": 20e-6}).system())
+    for name in ("f_n_hz", "zeta", "peak_f_hz", "peak_amplitude_m_per_n"):
+        a, b = fast[name].values, slow[name].values
+        assert np.array_equal(np.isnan(a), np.isnan(b)), name
+        ok = ~np.isnan(b)
+        assert _rel(a[ok], b[ok]) < 1e-10, name
+    assert _rel(fast.f_n_hz.values[2, 2], m.f_n_hz) < 1e-10
+
+
+def test_hertz_static_stays_with_the_nonlinear_law():
+    """The static deflection of a Hertz bearing is its secant law: a sweep asking for it is built design by design."""
+    machine, system = machine_and_system(HERTZ)
+    b = variants.ArrayBuilder(machine, system, ["load.Q"], lambda ov: machine_and_system(HERTZ, ov))
+    assert not b.covers([("support", "strain")])
+
+
+@pytest.mark.parametrize(
+    "raw,key,good,bad",
+    [
+        (HERTZ, "bearing.Z", 8, 2),
+        (HERTZ, "bearing.Z", 8, 8.5),
+        (HERTZ, "bearing.Z", 8, 40),  # 40 balls of 22 mm do not fit on the pitch circle
+        (HERTZ, "bearing.ball_diameter", 0.02, 0.2),  # larger than the pitch diameter
+        (HERTZ, "bearing.ball_diameter", 0.02, -0.01),
+        (HERTZ, "bearing.clearance", 10e-6, 2e-3),  # beyond the grooves' play
+        (HERTZ, "bearing.clearance", 10e-6, float("inf")),
+        (HERTZ, "load.Q", 9000.0, -1.0),
+        (HERTZ, "load.Q", 9000.0, 0.0),  # no load, no preload: K_b undefined
+        (_roller(), "bearing.clearance", 10e-6, 2e-3),
+        (_roller(), "bearing.roller_diameter", 0.014, 0.03),
+    ],
+)
+def test_a_bad_hertz_value_fails_as_in_the_one_design_path(raw, key, good, bad):
+    with pytest.raises(InputError) as ref:
+        machine_and_system(raw, [(key, float(bad))])  # a sweep's overrides are floats
+    values = np.array([good, good, bad, good, bad], dtype=float)
+    seen = []
+
+    def overrides_of(j):
+        seen.append(j)
+        return [(key, float(values[j]))]
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rbh.errors.RbhWarning)
+        b = _builder(raw, [key])
+        with pytest.raises(InputError) as got:
+            b.matrices({key: values}, overrides_of)
+    assert str(got.value) == str(ref.value)
+    assert got.value.field == ref.value.field
+    assert seen[-1] == 2
+
+
+def test_a_hertz_design_that_does_not_converge_is_named(monkeypatch):
+    from rbh.bearing import arrays
+
+    real = arrays.equilibrium
+
+    def one_step(*args, **kw):
+        kw["max_iter"] = 1
+        return real(*args, **kw)
+
+    monkeypatch.setattr(arrays, "equilibrium", one_step)
+    values = np.array([9000.0, 9000.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rbh.errors.RbhWarning)
+        b = _builder(HERTZ, ["load.Q"])
+        with pytest.raises(InputError, match=r"design 0 of the chunk.*did not in 200 Newton steps") as got:
+            b.matrices({"load.Q": values}, lambda j: [("load.Q", float(values[j]))])
+    assert got.value.field == "load.Q"
+
+
+def test_hertz_warnings_are_counted():
+    Q = np.array([9000.0, 4e5, 5e5])  # the two heavy loads exceed the ISO 76 contact pressure
+    with pytest.warns(rbh.errors.RbhWarning, match=r"2 warnings like this one in 3 designs: bearing: the largest contact"):
+        b = _builder(HERTZ, ["load.Q"])
+        b.matrices({"load.Q": Q}, lambda j: [("load.Q", float(Q[j]))])
+    c = np.array([0.0, 300e-6, 350e-6])  # above 1 % of the ball diameter: implausible
+    with pytest.warns(rbh.errors.RbhWarning, match=r"2 warnings like this one in 3 designs: implausible value: bearing.clearance"):
+        b = _builder(HERTZ, ["bearing.clearance"])
+        b.matrices({"bearing.clearance": c}, lambda j: [("bearing.clearance", float(c[j]))])
+
+
+def test_pass_stiffness_is_the_one_bearing_analysis():
+    """rbh.bearing.arrays against rbh.bearing.distribution.analyse bearing by bearing (mean and cage-angle bases)."""
+    import dataclasses
+
+    from rbh.bearing import arrays
+    from rbh.bearing.distribution import analyse
+
+    rolling = rbh.load_machine("bearing_6312").bearing.rolling
+    Z = np.array([5, 8, 11, 8])
+    D = np.array([0.015, 0.022225, 0.018, 0.022225])
+    cr = np.array([-5e-6, 0.0, 8e-6, 15e-6])
+    load = np.array([[0.0, 300.0], [1000.0, 8000.0], [-5e4, 0.0], [0.0, 9000.0]])
+    bearings = [dataclasses.replace(rolling, Z=int(z), element_diameter=float(d), clearance=2 * float(c))
+                for z, d, c in zip(Z, D, cr)]
+    K_n = np.array([b.K_n for b in bearings])
+    for basis, cage in (("mean", None), ("cage_angle", 0.4)):
+        res = arrays.pass_stiffness(load, Z, K_n, rolling.exponent, cr, 0.0, D, cage_angle=cage, samples=12, basis=basis)
+        assert res["converged"].all()
+        for j, b in enumerate(bearings):
+            ref = analyse(b, load[j], cage, 12, basis=basis)
+            assert np.max(np.abs(res["K_b"][j] - ref.K_b)) <= 1e-10 * np.max(np.abs(ref.K_b))
+            assert np.max(np.abs(res["displacement"][j] - ref.pass_displacement)) <= 1e-10 * np.max(
+                np.abs(ref.pass_displacement)
+            )
+            assert abs(res["q_max"][j].max() - ref.pass_q_max.max()) <= 1e-10 * ref.pass_q_max.max()

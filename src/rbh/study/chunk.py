@@ -157,7 +157,7 @@ def _static_arrays(p: SweepPlan, arrays, K, links, out: dict) -> None:
     from ..analysis import batch
 
     s = arrays.system
-    q = batch.static_deflection(K, s.static_force())
+    q = batch.static_deflection(K, arrays.static_forces(links))  # the designs' own load.Q, load.angle
     out["static_displacement_m"] = q
     deflection = {}
     for link in s.links:

@@ -101,7 +101,19 @@ VECTOR_FIELDS: dict[tuple[str, str | None], dict[str, tuple]] = {
         **_MATERIAL_KEYS,
     },
     ("bearing", "linear"): dict(_MATRIX_KEYS),
+    ("bearing", "hertz"): {
+        "clearance": _ANY,
+        "Z": (3.0, None, False, False),
+        "ball_diameter": _POSITIVE,
+        "roller_diameter": _POSITIVE,
+        **{k: v for k, v in _MATRIX_KEYS.items() if k[0] == "c"},
+    },
+    ("load", None): {"Q": _NONNEGATIVE, "angle": _ANY},
 }
+
+#: keys that may be varied without being in the base configuration (the reader has a default or a table)
+_DEFAULTED = {"support.eta", "load.Q", "load.angle", "bearing.clearance", "bearing.Z", "bearing.ball_diameter",
+              "bearing.roller_diameter"}
 
 #: 2x2 entries a matrix key sets.
 _ENTRY = {"": ((0, 0), (1, 1)), "x": ((0, 0),), "y": ((1, 1),), "xy": ((0, 1),), "yx": ((1, 0),)}
@@ -160,8 +172,14 @@ class ArrayBuilder:
         if machine.dofs != 4:
             return f"[model] dofs = {machine.dofs!r} (only the 4-DOF model is vectorised)"
         kinds = _kinds(machine)
-        if kinds["bearing"] != "linear":
+        if kinds["bearing"] not in ("linear", "hertz"):
             return f"bearing.model = {kinds['bearing']!r} (K_b from its own law: built design by design)"
+        if kinds["bearing"] == "hertz":
+            element_key = f"{machine.bearing.rolling.element}_diameter"
+            wrong = [k for k in keys if str(k).endswith("_diameter") and str(k) != f"bearing.{element_key}"
+                     and str(k).startswith("bearing.")]
+            if wrong:
+                return f"{wrong[0]} (a {machine.bearing.rolling.element} bearing: bearing.{element_key})"
         if kinds["support"] not in ("shear-pad", "explicit", "rigid") + _LAYERS:
             return f"support.type = {kinds['support']!r} (its law is evaluated design by design)"
         s = machine.raw.get("support", {})
@@ -174,8 +192,8 @@ class ArrayBuilder:
             if kind in _LAYERS and name in _MATERIAL_KEYS and any(k in s for k in ("material", "temperature")):
                 return f"{key}: the layer's material is not inline E, nu (or bulk_modulus), eta"
             value = _entry(machine.raw, key)
-            if section == "support" and name == "eta" and value is None:
-                continue  # the default loss factor 0: the key may be added
+            if key in _DEFAULTED and value is None and "material" not in s:
+                continue  # a default (the loss factor 0, no load, ...) or the bearing table's value: may be added
             if isinstance(value, bool) or not isinstance(value, (int, float, str)):
                 return f"{key} is not a single value in the base configuration"
         if kinds.get("support") == "shear-pad":
@@ -220,6 +238,17 @@ class ArrayBuilder:
             )
         if _kinds(machine).get("support") == "explicit" and support.thickness is not None:
             out["support.thickness"] = float(support.thickness)
+        if _kinds(machine)["bearing"] == "hertz":
+            rolling = machine.bearing.rolling
+            out.update(
+                {
+                    "bearing.clearance": float(rolling.clearance),
+                    "bearing.Z": float(rolling.Z),
+                    f"bearing.{rolling.element}_diameter": float(rolling.element_diameter),
+                }
+            )
+        out["load.Q"] = float(machine.load.magnitude)
+        out["load.angle"] = float(machine.load.angle)
         kind = _kinds(machine).get("support")
         if kind in _LAYERS:
             out["support.thickness"] = float(support.thickness)
@@ -313,6 +342,9 @@ class ArrayBuilder:
             section, _, name = key.partition(".")
             rule = VECTOR_FIELDS[(section, _kinds(self.machine).get(section))][name]
             bad = _breaks(vals[key], rule)
+            if key == "bearing.Z":
+                with np.errstate(invalid="ignore"):
+                    bad |= vals[key] != np.round(vals[key])
             if np.any(bad):
                 self._refuse(int(np.flatnonzero(bad)[0]), key, vals[key], rule, overrides_of)
 
@@ -321,10 +353,15 @@ class ArrayBuilder:
 
         m_i, m_o = get("masses.m_i"), get("masses.m_o")
         blocks = {}
+        warn_also = []  # (mask, text) of warnings found while building (the bearing's contact pressure)
         for link in self.system.links:
             blocks[link.name] = (link.stiffness.constant.real, link.damping.constant.real)
         kinds = _kinds(self.machine)
-        if any(k.startswith("bearing.") for k in self.keys):
+        if kinds["bearing"] == "hertz":
+            if any(k.startswith(("bearing.", "load.")) for k in self.keys):
+                *blocks["bearing"], pressure = self._hertz_blocks(vals, N, overrides_of)
+                warn_also.append((pressure, "the ISO 76 static limit"))
+        elif any(k.startswith("bearing.") for k in self.keys):
             blocks["bearing"] = self._matrix_blocks("bearing", vals, N)
         support = self.machine.support
         if kinds.get("support") == "shear-pad" and any(k.startswith(("support.", "masses.")) for k in self.keys):
@@ -357,8 +394,105 @@ class ArrayBuilder:
         if bad.size:
             self.rebuild(overrides_of(int(bad[0])))  # raises the InputError naming the field
             raise InputError("vary", dict(overrides_of(int(bad[0]))), "a variant with finite, representable matrices")
-        self._warn(vals, N, overrides_of)
+        self._warn(vals, N, overrides_of, warn_also)
         return M, C, K, {"blocks": blocks, "values": vals}
+
+    def _hertz_blocks(self, vals, N: int, overrides_of):
+        """(K_b, C_b) (N, 2, 2) of a Hertz bearing: the pass-mean tangent stiffness under each design's load."""
+        from dataclasses import replace
+
+        from ..bearing.arrays import pass_stiffness
+
+        bearing = self.machine.bearing
+        rolling = bearing.rolling
+        dkey = f"bearing.{rolling.element}_diameter"
+
+        def get(key):
+            return np.broadcast_to(vals.get(key, self._base[key]), (N,))
+
+        Z, D, clearance = get("bearing.Z"), get(dkey), get("bearing.clearance")
+        load = self.carried_loads(vals, N)
+        # the reader's rules between the geometry's fields (rbh.bearing.rolling.RollingBearing._validate)
+        dm = rolling.pitch_diameter
+        with np.errstate(invalid="ignore"):
+            bad = (D >= dm) | (D >= dm * np.sin(np.pi / Z))
+            if rolling.element == "ball":
+                bad |= np.abs(clearance) >= 2 * (rolling.f_inner + rolling.f_outer - 1) * D
+            else:
+                bad |= np.abs(clearance) >= 0.1 * D
+            bad |= (np.hypot(load[:, 0], load[:, 1]) == 0) & (clearance >= 0)  # no loaded element: K_b undefined
+        if np.any(bad):
+            j = int(np.flatnonzero(bad)[0])
+            self.rebuild(overrides_of(j))  # raises the user's error for this design
+            raise InputError(dkey, float(D[j]), f"a bearing geometry the reader accepts (design {j})")
+        # K_n depends on the element diameter alone among the varied fields: once per distinct diameter
+        uniq, inverse = np.unique(D, return_inverse=True)
+        bearings = [rolling if d == rolling.element_diameter else replace(rolling, element_diameter=float(d))
+                    for d in uniq]
+        K_n = np.array([b.K_n for b in bearings])[inverse]
+        res = pass_stiffness(
+            load, Z.astype(np.int64), K_n, rolling.exponent, 0.5 * clearance, rolling.contact_angle, D,
+            cage_angle=bearing.cage_angle, samples=bearing.cage_samples,
+            basis="mean" if bearing.cage_angle is None else "cage_angle",
+        )
+        if not res["converged"].all():
+            j = int(np.flatnonzero(~res["converged"])[0])
+            ov = dict(overrides_of(j))
+            field = next((k for k in self.keys if k.startswith(("load.", "bearing."))), "load.Q")
+            raise InputError(
+                field,
+                ov.get(field, float(get(field)[j]) if field in self._base else None),
+                f"a value at which the Hertz contact equilibrium converges (design {j} of the chunk, {ov}, "
+                f"did not in 200 Newton steps: a load far below or above the bearing's range)",
+            )
+        # the contact-pressure check of the one-design link: a mask of the designs above the ISO 76 limit
+        q_max = res["q_max"].max(axis=1)
+        p_max = np.empty(N)
+        for g, b in enumerate(bearings):
+            sel = inverse == g
+            p_max[sel] = b.max_pressure(q_max[sel])
+        C = np.broadcast_to(bearing.damping.constant.real, (N, 2, 2)).copy()
+        for key, v in vals.items():
+            sec, _, name = key.partition(".")
+            if sec == "bearing" and name in _MATRIX_KEYS:
+                for i, jj in _ENTRY[name[1:]]:
+                    C[:, i, jj] = v
+        return res["K_b"], C, p_max > rolling.pressure_limit
+
+    def carried_loads(self, vals, N: int) -> np.ndarray:
+        """The static load each design's bearing carries, (N, 2) N (:meth:`rbh.machine.Machine.point`)."""
+        Q = np.broadcast_to(vals.get("load.Q", self._base["load.Q"]), (N,))
+        angle = np.broadcast_to(vals.get("load.angle", self._base["load.angle"]), (N,))
+        if self.machine.load.node != "i":
+            return np.zeros((N, 2))
+        return self._load_vectors(Q, angle)
+
+    @staticmethod
+    def _load_vectors(Q, angle) -> np.ndarray:
+        fx, fy = Q * np.cos(angle), Q * np.sin(angle)
+        # rbh.machine.StaticLoad.vector: round-off of cos(pi/2) is not a load
+        fx = np.where(np.abs(fx) < 1e-12 * Q, 0.0, fx)
+        fy = np.where(np.abs(fy) < 1e-12 * Q, 0.0, fy)
+        return np.stack([fx, fy], axis=-1)
+
+    def static_forces(self, links) -> np.ndarray:
+        """Static load vectors (N, n) of the designs of a :meth:`build` on the system's DOFs, N."""
+        vals = links["values"]
+        s = self.system
+        f = s.static_force()
+        if not any(k.startswith("load.") for k in vals):
+            return f
+        N = len(next(iter(vals.values())))
+        Q = np.broadcast_to(vals.get("load.Q", self._base["load.Q"]), (N,))
+        angle = np.broadcast_to(vals.get("load.angle", self._base["load.angle"]), (N,))
+        out = np.zeros((N, s.n))
+        node = self.machine.load.node
+        xy = self._load_vectors(Q, angle)
+        for c, axis in enumerate("xy"):
+            dof = f"{axis}_{node}"
+            if dof in s.dofs:
+                out[:, s.dofs.index(dof)] += xy[:, c]
+        return out
 
     def _layer_warnings(self, vals, N: int) -> list:
         return _layer_warning_masks(self, vals, N)
@@ -418,6 +552,8 @@ class ArrayBuilder:
     # ------------------------------------------------------------------ static checks
     def covers(self, link_checks) -> bool:
         """True when :meth:`link_checks` evaluates every (link, check) of ``link_checks``."""
+        if _kinds(self.machine)["bearing"] == "hertz":
+            return False  # the static deflection of a Hertz bearing is its nonlinear law (rbh.static)
         return all(c in self._check_names() for c in link_checks)
 
     def _check_names(self) -> set:
@@ -507,7 +643,7 @@ class ArrayBuilder:
             )
 
     # ------------------------------------------------------------------ warnings
-    def _warn(self, vals, N: int, overrides_of) -> None:
+    def _warn(self, vals, N: int, overrides_of, more=()) -> None:
         """The one-design path's warnings, shown once per kind: its text for the first design, and a count."""
         from ..plausibility import PLAUSIBLE
 
@@ -533,7 +669,17 @@ class ArrayBuilder:
             a = vals.get("support.area", self._base["support.area"])
             masks.append(np.broadcast_to(t > np.sqrt(a), (N,)))
         # (mask, text): a design of the mask is rebuilt and only its warnings containing the text are shown
-        masks = [(m, None) for m in masks]
+        masks = [(m, None) for m in masks] + list(more)
+        if "bearing.clearance" in vals or ("bearing.ball_diameter" in vals or "bearing.roller_diameter" in vals):
+            from ..plausibility import CLEARANCE_SHARE
+
+            rolling = self.machine.bearing.rolling
+            c = np.broadcast_to(vals.get("bearing.clearance", self._base["bearing.clearance"]), (N,))
+            D = vals.get(f"bearing.{rolling.element}_diameter", rolling.element_diameter)
+            low, high, _ = PLAUSIBLE[("clearance", "length")]
+            if "bearing.clearance" in vals:
+                masks.append((~((low <= c) & (c <= high)), "outside the plausible range"))
+            masks.append((np.abs(c) > CLEARANCE_SHARE * D, "of the rolling element's diameter"))
         if _kinds(self.machine).get("support") in _LAYERS and any(k.startswith("support.") for k in vals):
             masks += self._layer_warnings(vals, N)
         for mask, match in masks:
@@ -604,6 +750,7 @@ def _kinds(machine) -> dict[str, str | None]:
         "masses": None,
         "support": str(raw.get("support", {}).get("type", "shear-pad")),
         "bearing": str(raw.get("bearing", {}).get("model", "linear")),
+        "load": None,
     }
 
 
