@@ -361,11 +361,36 @@ def test_hertz_sweep_matches_the_one_design_analyses(monkeypatch):
     assert _rel(fast.f_n_hz.values[2, 2], m.f_n_hz) < 1e-10
 
 
-def test_hertz_static_stays_with_the_nonlinear_law():
-    """The static deflection of a Hertz bearing is its secant law: a sweep asking for it is built design by design."""
-    machine, system = machine_and_system(HERTZ)
-    b = variants.ArrayBuilder(machine, system, ["load.Q"], lambda ov: machine_and_system(HERTZ, ov))
-    assert not b.covers([("support", "strain")])
+@pytest.mark.parametrize(
+    "raw,vary",
+    [
+        (HERTZ, {"load.Q": [50.0, 800.0, 9000.0, 4e5], "bearing.clearance": [-10e-6, 0.0, 20e-6]}),
+        (HERTZ, {"load.Q": [500.0, 0.0], "bearing.clearance": [-10e-6, -2e-6]}),  # no load: no ISO 76 s0 (NaN)
+        (_hertz_with(cage_angle="10 deg", cage_samples=4), {"bearing.Z": [6, 8], "load.angle": [0.2, 1.0]}),
+        (_roller(), {"bearing.roller_diameter": [0.01, 0.016], "load.Q": [100.0, 9000.0]}),
+        (HERTZ, {"support.thickness": [1.5e-3, 3e-3]}),  # the bearing's state is the base's
+    ],
+)
+def test_hertz_static_matches_rbh_static(monkeypatch, raw, vary):
+    """The static deflection by the bearing's own (secant) law and its contact checks, against rbh.static per design."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rbh.errors.RbhWarning)
+        fast = sweep(raw, vary, outputs=["static"], progress=False)
+        monkeypatch.setattr(variants, "builder_for", lambda p: None)
+        slow = sweep(raw, vary, outputs=["static"], progress=False)
+    names = [n for n in slow.data_vars if n.startswith("bearing_")]
+    assert {"bearing_hertz_dx_m", "bearing_q_max_n", "bearing_p_max_pa", "bearing_static_safety_s0"} <= set(names)
+    for name in ["static_displacement_m", "support_strain"] + names:
+        a, b = fast[name].values, slow[name].values
+        assert np.array_equal(np.isnan(a), np.isnan(b)), name
+        ok = ~np.isnan(b)
+        scale = np.max(np.abs(b[ok])) if ok.any() else 0.0
+        assert np.all(np.abs(a[ok] - b[ok]) <= 1e-9 * scale), name
+    # the secant law, not the tangent: for balls at zero clearance |q_i - q_o| = 3/2 |K_b^-1 Q| (Hertz n = 3/2)
+    if 0.0 in vary.get("bearing.clearance", []) and 9000.0 in vary.get("load.Q", []):
+        row = fast.sel({"bearing.clearance": 0.0, "load.Q": 9000.0})
+        ratio = float(row.bearing_deflection_m) / float(row.bearing_tangent_deflection_m)
+        assert abs(ratio - 1.5) < 0.02  # the pass mean of an 8-ball bearing: close to n
 
 
 @pytest.mark.parametrize(

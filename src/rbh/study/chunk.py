@@ -154,10 +154,8 @@ def _one_by_one(p: SweepPlan, start: int, stop: int, out: dict) -> None:
 
 def _static_arrays(p: SweepPlan, arrays, K, links, out: dict) -> None:
     """Static deflection and the link checks of vectorised variants (linear links: one batched solve)."""
-    from ..analysis import batch
-
     s = arrays.system
-    q = batch.static_deflection(K, arrays.static_forces(links))  # the designs' own load.Q, load.angle
+    q = arrays.static_displacements(K, links)  # the designs' own load.Q, load.angle; a Hertz bearing's own law
     out["static_displacement_m"] = q
     deflection = {}
     for link in s.links:

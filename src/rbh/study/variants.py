@@ -28,6 +28,7 @@ field against the one-design path to 1e-10 relative.
 
 from __future__ import annotations
 
+import math
 import warnings
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
@@ -74,6 +75,19 @@ _LAYER_CHECKS = {
     ),
     "bushing": ("strain", "nominal_strain", "bond_shear_strain", "projected_stress_pa", "peak_pressure_pa"),
 }
+
+#: the static checks of a Hertz bearing (rbh.bearing.hertz.HertzBearing._static_report)
+_HERTZ_CHECKS = (
+    "hertz_dx_m",
+    "hertz_dy_m",
+    "tangent_deflection_m",
+    "q_max_n",
+    "p_max_pa",
+    "static_safety_s0",
+    "static_load_rating_c0_n",
+    "static_equivalent_load_p0_n",
+    "contact_stress_safety",
+)
 
 #: Vectorised fields: (section, component type) -> {key: range rule}.  ``masses`` has no type.
 VECTOR_FIELDS: dict[tuple[str, str | None], dict[str, tuple]] = {
@@ -359,7 +373,8 @@ class ArrayBuilder:
         kinds = _kinds(self.machine)
         if kinds["bearing"] == "hertz":
             if any(k.startswith(("bearing.", "load.")) for k in self.keys):
-                *blocks["bearing"], pressure = self._hertz_blocks(vals, N, overrides_of)
+                K_b, C_b, pressure, blocks["hertz"] = self._hertz_blocks(vals, N, overrides_of)
+                blocks["bearing"] = (K_b, C_b)
                 warn_also.append((pressure, "the ISO 76 static limit"))
         elif any(k.startswith("bearing.") for k in self.keys):
             blocks["bearing"] = self._matrix_blocks("bearing", vals, N)
@@ -448,16 +463,34 @@ class ArrayBuilder:
         # the contact-pressure check of the one-design link: a mask of the designs above the ISO 76 limit
         q_max = res["q_max"].max(axis=1)
         p_max = np.empty(N)
+        q_limit = np.empty(N)  # the element load at the ISO 76 pressure (RollingBearing.static_load_rating)
+        power = 3.0 if rolling.element == "ball" else 2.0
         for g, b in enumerate(bearings):
             sel = inverse == g
             p_max[sel] = b.max_pressure(q_max[sel])
+            q_limit[sel] = (b.pressure_limit / float(b.max_pressure(1.0))) ** power
+        from ..bearing.distribution import drop_round_off
+        from ..bearing.rolling import ISO76_LOAD_FACTOR
+
+        d = res["displacement"]
+        state = {
+            "load": load,
+            "K_b": res["K_b"],
+            # the static law (HertzBearing.static_deflection): the pass mean, or the equilibrium at the cage angle
+            "deflection": drop_round_off(d.mean(axis=1)) if bearing.cage_angle is None else d[:, 0],
+            "reference": d[:, 0],
+            "q_max": q_max,
+            "p_max": p_max,
+            "C0": Z * math.cos(rolling.contact_angle) * q_limit / ISO76_LOAD_FACTOR,
+            "power": power,
+        }
         C = np.broadcast_to(bearing.damping.constant.real, (N, 2, 2)).copy()
         for key, v in vals.items():
             sec, _, name = key.partition(".")
             if sec == "bearing" and name in _MATRIX_KEYS:
                 for i, jj in _ENTRY[name[1:]]:
                     C[:, i, jj] = v
-        return res["K_b"], C, p_max > rolling.pressure_limit
+        return res["K_b"], C, p_max > rolling.pressure_limit, state
 
     def carried_loads(self, vals, N: int) -> np.ndarray:
         """The static load each design's bearing carries, (N, 2) N (:meth:`rbh.machine.Machine.point`)."""
@@ -474,6 +507,60 @@ class ArrayBuilder:
         fx = np.where(np.abs(fx) < 1e-12 * Q, 0.0, fx)
         fy = np.where(np.abs(fy) < 1e-12 * Q, 0.0, fy)
         return np.stack([fx, fy], axis=-1)
+
+    def _hertz_state(self, links, N: int) -> dict:
+        """The Hertz bearing's static state of a :meth:`build`'s designs (the base's, broadcast, when neither
+        the bearing nor the load is varied)."""
+        state = links["blocks"].get("hertz")
+        if state is None:
+            state = self._hertz_blocks({}, 1, lambda j: [])[3]
+            state = {k: (v if np.isscalar(v) else np.broadcast_to(v, (N,) + np.shape(v)[1:])) for k, v in state.items()}
+        return state
+
+    def static_displacements(self, K, links) -> np.ndarray:
+        """Static displacements (N, n) of the designs of a :meth:`build`, m: K(0) q = f, or with a Hertz bearing
+        the chain i -> bearing -> o -> support carrying the load by the bearing's own law (its secant, as
+        :func:`rbh.analysis.static.static` solves it: the first step of its Newton iteration is exact there)."""
+        from ..analysis import batch
+
+        f = self.static_forces(links)
+        if _kinds(self.machine)["bearing"] != "hertz":
+            return batch.static_deflection(K, f)
+        N = K.shape[0]
+        s = self.system
+        st = self._hertz_state(links, N)
+        Ks = np.broadcast_to(links["blocks"]["support"][0], (N, 2, 2))
+        Q = st["load"]
+        q = np.zeros((N, s.n))
+        q_o = np.linalg.solve(Ks, Q[:, :, None])[:, :, 0]
+        io = s.dofs.index("x_i"), s.dofs.index("x_o")
+        q[:, io[1] : io[1] + 2] = q_o
+        q[:, io[0] : io[0] + 2] = q_o + st["deflection"]
+        return q
+
+    def _hertz_checks(self, links, N: int) -> dict:
+        """:meth:`rbh.bearing.hertz.HertzBearing._static_report` of every design (NaN where it has no value)."""
+        st = self._hertz_state(links, N)
+        rolling = self.machine.bearing.rolling
+        Q = st["load"]
+        W = np.hypot(Q[:, 0], Q[:, 1])
+        tangent = np.linalg.solve(st["K_b"], Q[:, :, None])[:, :, 0]
+        loaded = W != 0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = {
+                "hertz_dx_m": st["reference"][:, 0],
+                "hertz_dy_m": st["reference"][:, 1],
+                "tangent_deflection_m": np.hypot(tangent[:, 0], tangent[:, 1]),
+                "q_max_n": st["q_max"],
+                "p_max_pa": st["p_max"],
+                "static_safety_s0": np.where(loaded, st["C0"] / W, np.nan),
+                "static_load_rating_c0_n": np.where(loaded, st["C0"], np.nan),
+                "static_equivalent_load_p0_n": np.where(loaded, W, np.nan),
+                "contact_stress_safety": np.where(
+                    loaded & (st["p_max"] != 0), (rolling.pressure_limit / st["p_max"]) ** st["power"], np.nan
+                ),
+            }
+        return {k: np.broadcast_to(v, (N,)).astype(float) for k, v in out.items()}
 
     def static_forces(self, links) -> np.ndarray:
         """Static load vectors (N, n) of the designs of a :meth:`build` on the system's DOFs, N."""
@@ -552,11 +639,28 @@ class ArrayBuilder:
     # ------------------------------------------------------------------ static checks
     def covers(self, link_checks) -> bool:
         """True when :meth:`link_checks` evaluates every (link, check) of ``link_checks``."""
-        if _kinds(self.machine)["bearing"] == "hertz":
+        if _kinds(self.machine)["bearing"] == "hertz" and not self._hertz_chain():
             return False  # the static deflection of a Hertz bearing is its nonlinear law (rbh.static)
         return all(c in self._check_names() for c in link_checks)
 
+    def _hertz_chain(self) -> bool:
+        """True for the 4-DOF chain i -(bearing)- o -(support)- foundation with the load on i (statically determinate)."""
+        s = self.system
+        ends = {link.name: (link.a, link.b) for link in s.links}
+        return (
+            ends == {"bearing": ("i", "o"), "support": ("o", None)}
+            and self.machine.load.node == "i"
+            and not s.fixed
+            and set(s.dofs) == {"x_i", "y_i", "x_o", "y_o"}
+        )
+
     def _check_names(self) -> set:
+        hertz = set()
+        if _kinds(self.machine)["bearing"] == "hertz":
+            hertz = {("bearing", k) for k in _HERTZ_CHECKS}
+        return hertz | self._support_check_names()
+
+    def _support_check_names(self) -> set:
         kind = _kinds(self.machine).get("support")
         if kind == "shear-pad":
             return {("support", "strain"), ("support", "stress_pa"), ("support", "allowable_strain")}
@@ -572,6 +676,9 @@ class ArrayBuilder:
         count) where the design strain exceeds the allowable strain."""
         kind = _kinds(self.machine).get("support")
         out = {}
+        if _kinds(self.machine)["bearing"] == "hertz" and "bearing" in deflection:
+            N = deflection["bearing"].shape[0]
+            out.update({("bearing", k): v for k, v in self._hertz_checks(links, N).items()})
         if "support" not in deflection:
             return out
         d = deflection["support"]
