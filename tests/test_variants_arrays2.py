@@ -277,6 +277,8 @@ def test_a_material_table_allows_geometry_keys_only():
     machine = machine_and_system(raw)[0]
     assert variants.ArrayBuilder.reason(machine, ["support.thickness"]) is None
     assert "inline" in variants.ArrayBuilder.reason(machine, ["support.E"])
+    assert "inline" in variants.ArrayBuilder.reason(machine, ["support.eta"])  # not the inline default 0
+    assert variants.ArrayBuilder.reason(machine, ["load.Q", "support.width"]) is None
     _compare(raw, {"support.thickness": [1e-3, 3e-3], "support.width": [0.05, 0.1]})
 
 

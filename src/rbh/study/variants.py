@@ -11,19 +11,24 @@ over arrays of designs:
   path, which raises its usual one-line :class:`~rbh.errors.InputError`
   naming the field and the value;
 * the component laws evaluated over arrays: the shear pad's eq. (6)
-  (:func:`rbh.support.shear_pad.stiffness_array`), the viscous damping laws
-  (:func:`rbh.support.layer.viscous_damping_array`), given 2x2 bearing and
-  support coefficients, node masses;
+  (:func:`rbh.support.shear_pad.stiffness_array`), the compression pad's and
+  the bushing's laws (``stiffness_array`` and ``strains_array`` of
+  :mod:`rbh.support.compression_pad` and :mod:`rbh.support.bushing`), the
+  viscous damping laws (:func:`rbh.support.layer.viscous_damping_array`), the
+  Hertz bearing's K_b from the ring equilibrium under each design's load
+  (:func:`rbh.bearing.arrays.pass_stiffness`), given 2x2 bearing and support
+  coefficients, node masses, the static load;
 * the stacked (N, n, n) M, C, K assembled from the links' 2x2 blocks on the
   base system's DOFs, checked together (:func:`rbh.checks.constant_systems_ok`);
 * the plausibility and validity warnings of the one-design path, once per
   kind with the number of designs concerned.
 
-Anything else (another layer or bearing model, a material table, a
-temperature, a key that is not in the base configuration, the extended model)
-is not vectorised: :meth:`ArrayBuilder.reason` says why, and the sweep builds
-those variants one at a time.  tests/test_variants.py checks every vectorised
-field against the one-design path to 1e-10 relative.
+Anything else (hysteretic or frequency-dependent layers, a material key of a
+material table, a temperature, a key that is not in the base configuration,
+the extended model) is not vectorised: :meth:`ArrayBuilder.reason` says why,
+and the sweep builds those variants one at a time.  tests/test_variants.py
+and tests/test_variants_arrays2.py check every vectorised field against the
+one-design path to 1e-10 relative.
 """
 
 from __future__ import annotations
@@ -206,7 +211,7 @@ class ArrayBuilder:
             if kind in _LAYERS and name in _MATERIAL_KEYS and any(k in s for k in ("material", "temperature")):
                 return f"{key}: the layer's material is not inline E, nu (or bulk_modulus), eta"
             value = _entry(machine.raw, key)
-            if key in _DEFAULTED and value is None and "material" not in s:
+            if key in _DEFAULTED and value is None and not (key == "support.eta" and "material" in s):
                 continue  # a default (the loss factor 0, no load, ...) or the bearing table's value: may be added
             if isinstance(value, bool) or not isinstance(value, (int, float, str)):
                 return f"{key} is not a single value in the base configuration"
