@@ -318,6 +318,7 @@ HERTZ_CASES = [
     (_roller(), {"load.Q": [10.0, 9000.0, 1e5], "bearing.clearance": [-20e-6, 0.0, 50e-6]}),
     (_roller(), {"bearing.Z": [6, 14, 16], "bearing.roller_diameter": [0.008, 0.0175]}),
     (HERTZ, {"load.Q": [1000.0, 9000.0], "support.thickness": [1.5e-3, 4e-3], "masses.m_i": [100.0, 180.0]}),
+    (HERTZ, {"bearing.c": [0.0, 5e3, 2e4], "masses.m_o": [80.0, 200.0]}),  # K_b of the base for every design
 ]
 for _raw, _ in HERTZ_CASES:
     if _raw["bearing"].get("c", 0) is None:
@@ -486,3 +487,20 @@ def test_pass_stiffness_is_the_one_bearing_analysis():
                 np.abs(ref.pass_displacement)
             )
             assert abs(res["q_max"][j].max() - ref.pass_q_max.max()) <= 1e-10 * ref.pass_q_max.max()
+
+
+def test_pass_stiffness_blocks_give_the_same_values(monkeypatch):
+    """Memory is bounded by evaluating designs in blocks; a block's designs are independent of the others."""
+    from rbh.bearing import arrays
+
+    rolling = rbh.load_machine("bearing_6312").bearing.rolling
+    N = 23
+    load = np.stack([np.zeros(N), np.linspace(100.0, 5e4, N)], axis=-1)
+    Z = np.arange(N) % 4 + 6
+    cr = np.linspace(-5e-6, 20e-6, N)
+    args = (load, Z, rolling.K_n, rolling.exponent, cr, 0.0, rolling.element_diameter)
+    whole = arrays.pass_stiffness(*args, samples=8)
+    monkeypatch.setattr(arrays, "_BLOCK", 8 * 9 * 5)  # blocks of 5 designs
+    blocked = arrays.pass_stiffness(*args, samples=8)
+    for key in whole:
+        assert np.array_equal(whole[key], blocked[key]), key

@@ -165,6 +165,14 @@ def tangent_stiffness(dx, dy, cage, Z, K_n, exponent: float, radial_clearance, c
     return np.stack([np.stack([kxx, kxy], axis=-1), np.stack([kxy, kyy], axis=-1)], axis=-2)
 
 
+#: (design x cage angle x element) entries one block of :func:`pass_stiffness` holds at most
+_BLOCK = 1 << 20
+
+
+def _part(v, a: int, step: int, N: int) -> np.ndarray:
+    return np.broadcast_to(np.asarray(v, dtype=float), (N,))[a : a + step]
+
+
 def pass_stiffness(load, Z, K_n, exponent: float, radial_clearance, contact_angle: float, element_diameter,
                    *, cage_angle: float | None = None, samples: int = 32, basis: str = "mean") -> dict:
     """K_b (N, 2, 2) of N designs under their loads (N, 2): :func:`rbh.bearing.distribution.analyse` over arrays.
@@ -178,6 +186,17 @@ def pass_stiffness(load, Z, K_n, exponent: float, radial_clearance, contact_angl
     load = np.asarray(load, dtype=float).reshape(-1, 2)
     N = load.shape[0]
     Z = np.broadcast_to(np.asarray(Z, dtype=np.int64), (N,))
+    per_design = samples * int(Z.max(initial=1))
+    if N > 1 and N * per_design > _BLOCK:
+        # memory: the iteration holds a few (rows, Z) arrays; designs are independent, so blocks give the same values
+        step = max(1, _BLOCK // per_design)
+        parts = [
+            pass_stiffness(load[a : a + step], Z[a : a + step], _part(K_n, a, step, N), exponent,
+                           _part(radial_clearance, a, step, N), contact_angle, _part(element_diameter, a, step, N),
+                           cage_angle=cage_angle, samples=samples, basis=basis)
+            for a in range(0, N, step)
+        ]
+        return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     if cage_angle is None:
         start = np.where(np.any(load != 0, axis=1), np.arctan2(load[:, 1], load[:, 0]), math.pi / 2)
     else:

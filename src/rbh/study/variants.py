@@ -427,6 +427,12 @@ class ArrayBuilder:
         rolling = bearing.rolling
         dkey = f"bearing.{rolling.element}_diameter"
 
+        if N > 1 and not any(k in vals for k in ("load.Q", "load.angle", "bearing.Z", dkey, "bearing.clearance")):
+            # only C_b (or other sections) varied: the base bearing's state for every design
+            K1, _, p1, st1 = self._hertz_blocks({}, 1, overrides_of)
+            state = {k: (v if np.isscalar(v) else np.broadcast_to(v, (N,) + np.shape(v)[1:])) for k, v in st1.items()}
+            return np.broadcast_to(K1, (N, 2, 2)), self._hertz_damping(vals, N), np.broadcast_to(p1, (N,)), state
+
         def get(key):
             return np.broadcast_to(vals.get(key, self._base[key]), (N,))
 
@@ -489,13 +495,17 @@ class ArrayBuilder:
             "C0": Z * math.cos(rolling.contact_angle) * q_limit / ISO76_LOAD_FACTOR,
             "power": power,
         }
-        C = np.broadcast_to(bearing.damping.constant.real, (N, 2, 2)).copy()
+        return res["K_b"], self._hertz_damping(vals, N), p_max > rolling.pressure_limit, state
+
+    def _hertz_damping(self, vals, N: int) -> np.ndarray:
+        """C_b (N, 2, 2) of a Hertz bearing: the given damping with the designs' c keys."""
+        C = np.broadcast_to(self.machine.bearing.damping.constant.real, (N, 2, 2)).copy()
         for key, v in vals.items():
             sec, _, name = key.partition(".")
             if sec == "bearing" and name in _MATRIX_KEYS:
-                for i, jj in _ENTRY[name[1:]]:
-                    C[:, i, jj] = v
-        return res["K_b"], C, p_max > rolling.pressure_limit, state
+                for i, j in _ENTRY[name[1:]]:
+                    C[:, i, j] = v
+        return C
 
     def carried_loads(self, vals, N: int) -> np.ndarray:
         """The static load each design's bearing carries, (N, 2) N (:meth:`rbh.machine.Machine.point`)."""
