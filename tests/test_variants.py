@@ -188,7 +188,7 @@ def test_implausible_values_warn_once_with_a_count():
     "config,overrides,keys",
     [
         ("compression_pad", {}, ["support.thickness"]),
-        ("bearing_6312", {}, ["bearing.pitch_diameter"]),  # a Hertz bearing's other geometry: design by design
+        ("bearing_6312", {}, ["bearing.contact_angle"]),  # a Hertz bearing's contact angle: design by design
         ("paper_extended", {}, ["support.thickness"]),
         ("paper", {"support.damping": "hysteretic"}, ["support.thickness"]),
         ("paper", {}, ["support.temperature"]),

@@ -271,6 +271,12 @@ def test_layers_that_stay_design_by_design_say_why(raw, keys):
     assert isinstance(why, str) and "hysteretic" in why
 
 
+def test_groove_factors_of_a_roller_bearing_say_why():
+    machine = machine_and_system(_roller())[0]
+    assert "ball bearings only" in variants.ArrayBuilder.reason(machine, ["bearing.f_inner"])
+    assert "roller_diameter" in variants.ArrayBuilder.reason(machine, ["bearing.ball_diameter"])
+
+
 def test_a_material_table_allows_geometry_keys_only():
     raw = copy.deepcopy(PAD)
     raw["support"]["damping"] = "paper"  # its [support.material] table is constant
@@ -319,6 +325,9 @@ HERTZ_CASES = [
     (_roller(), {"bearing.Z": [6, 14, 16], "bearing.roller_diameter": [0.008, 0.0175]}),
     (HERTZ, {"load.Q": [1000.0, 9000.0], "support.thickness": [1.5e-3, 4e-3], "masses.m_i": [100.0, 180.0]}),
     (HERTZ, {"bearing.c": [0.0, 5e3, 2e4], "masses.m_o": [80.0, 200.0]}),  # K_b of the base for every design
+    (HERTZ, {"bearing.pitch_diameter": [0.06, 0.097, 0.2], "bearing.f_inner": [0.505, 0.52, 0.57]}),
+    (HERTZ, {"bearing.f_outer": [0.51, 0.53], "bearing.ball_diameter": [0.015, 0.022225], "load.Q": [300.0, 3e4]}),
+    (_roller(), {"bearing.pitch_diameter": [0.07, 0.12], "load.Q": [500.0, 9000.0]}),
 ]
 for _raw, _ in HERTZ_CASES:
     if _raw["bearing"].get("c", 0) is None:
@@ -410,6 +419,9 @@ def test_hertz_static_matches_rbh_static(monkeypatch, raw, vary):
         (HERTZ, "load.Q", 9000.0, 0.0),  # no load, no preload: K_b undefined
         (_roller(), "bearing.clearance", 10e-6, 2e-3),
         (_roller(), "bearing.roller_diameter", 0.014, 0.03),
+        (HERTZ, "bearing.f_inner", 0.52, 0.5),
+        (HERTZ, "bearing.pitch_diameter", 0.097, 0.02),  # smaller than the ball
+        (_hertz_with(clearance="40 um", f_inner=0.5001), "bearing.f_outer", 0.52, 0.5001),  # grooves too close
     ],
 )
 def test_a_bad_hertz_value_fails_as_in_the_one_design_path(raw, key, good, bad):

@@ -125,6 +125,9 @@ VECTOR_FIELDS: dict[tuple[str, str | None], dict[str, tuple]] = {
         "Z": (3.0, None, False, False),
         "ball_diameter": _POSITIVE,
         "roller_diameter": _POSITIVE,
+        "pitch_diameter": _POSITIVE,
+        "f_inner": (0.5, None, True, False),
+        "f_outer": (0.5, None, True, False),
         **{k: v for k, v in _MATRIX_KEYS.items() if k[0] == "c"},
     },
     ("load", None): {"Q": _NONNEGATIVE, "angle": _ANY},
@@ -132,7 +135,9 @@ VECTOR_FIELDS: dict[tuple[str, str | None], dict[str, tuple]] = {
 
 #: keys that may be varied without being in the base configuration (the reader has a default or a table)
 _DEFAULTED = {"support.eta", "load.Q", "load.angle", "bearing.clearance", "bearing.Z", "bearing.ball_diameter",
-              "bearing.roller_diameter"}
+              "bearing.roller_diameter", "bearing.pitch_diameter", "bearing.f_inner", "bearing.f_outer"}
+#: a Hertz bearing's fields that change its contact constant K_n (computed once per distinct combination)
+_CONTACT_KEYS = ("pitch_diameter", "f_inner", "f_outer")
 
 #: 2x2 entries a matrix key sets.
 _ENTRY = {"": ((0, 0), (1, 1)), "x": ((0, 0),), "y": ((1, 1),), "xy": ((0, 1),), "yx": ((1, 0),)}
@@ -195,10 +200,16 @@ class ArrayBuilder:
             return f"bearing.model = {kinds['bearing']!r} (K_b from its own law: built design by design)"
         if kinds["bearing"] == "hertz":
             element_key = f"{machine.bearing.rolling.element}_diameter"
-            wrong = [k for k in keys if str(k).endswith("_diameter") and str(k) != f"bearing.{element_key}"
-                     and str(k).startswith("bearing.")]
+            wrong = [
+                k
+                for k in keys
+                if str(k) in ("bearing.ball_diameter", "bearing.roller_diameter") and str(k) != f"bearing.{element_key}"
+            ]
             if wrong:
                 return f"{wrong[0]} (a {machine.bearing.rolling.element} bearing: bearing.{element_key})"
+            grooves = [k for k in keys if str(k) in ("bearing.f_inner", "bearing.f_outer")]
+            if grooves and machine.bearing.rolling.element != "ball":
+                return f"{grooves[0]} (a groove curvature factor: ball bearings only)"
         if kinds["support"] not in ("shear-pad", "explicit", "rigid") + _LAYERS:
             return f"support.type = {kinds['support']!r} (its law is evaluated design by design)"
         s = machine.raw.get("support", {})
@@ -264,6 +275,9 @@ class ArrayBuilder:
                     "bearing.clearance": float(rolling.clearance),
                     "bearing.Z": float(rolling.Z),
                     f"bearing.{rolling.element}_diameter": float(rolling.element_diameter),
+                    "bearing.pitch_diameter": float(rolling.pitch_diameter),
+                    "bearing.f_inner": float(rolling.f_inner),
+                    "bearing.f_outer": float(rolling.f_outer),
                 }
             )
         out["load.Q"] = float(machine.load.magnitude)
@@ -427,7 +441,10 @@ class ArrayBuilder:
         rolling = bearing.rolling
         dkey = f"bearing.{rolling.element}_diameter"
 
-        if N > 1 and not any(k in vals for k in ("load.Q", "load.angle", "bearing.Z", dkey, "bearing.clearance")):
+        varied = ("load.Q", "load.angle", "bearing.Z", dkey, "bearing.clearance") + tuple(
+            f"bearing.{k}" for k in _CONTACT_KEYS
+        )
+        if N > 1 and not any(k in vals for k in varied):
             # only C_b (or other sections) varied: the base bearing's state for every design
             K1, _, p1, st1 = self._hertz_blocks({}, 1, overrides_of)
             state = {k: (v if np.isscalar(v) else np.broadcast_to(v, (N,) + np.shape(v)[1:])) for k, v in st1.items()}
@@ -439,11 +456,11 @@ class ArrayBuilder:
         Z, D, clearance = get("bearing.Z"), get(dkey), get("bearing.clearance")
         load = self.carried_loads(vals, N)
         # the reader's rules between the geometry's fields (rbh.bearing.rolling.RollingBearing._validate)
-        dm = rolling.pitch_diameter
+        dm, fi, fo = (get(f"bearing.{k}") for k in _CONTACT_KEYS)
         with np.errstate(invalid="ignore"):
             bad = (D >= dm) | (D >= dm * np.sin(np.pi / Z))
             if rolling.element == "ball":
-                bad |= np.abs(clearance) >= 2 * (rolling.f_inner + rolling.f_outer - 1) * D
+                bad |= np.abs(clearance) >= 2 * (fi + fo - 1) * D
             else:
                 bad |= np.abs(clearance) >= 0.1 * D
             bad |= (np.hypot(load[:, 0], load[:, 1]) == 0) & (clearance >= 0)  # no loaded element: K_b undefined
@@ -451,10 +468,19 @@ class ArrayBuilder:
             j = int(np.flatnonzero(bad)[0])
             self.rebuild(overrides_of(j))  # raises the user's error for this design
             raise InputError(dkey, float(D[j]), f"a bearing geometry the reader accepts (design {j})")
-        # K_n depends on the element diameter alone among the varied fields: once per distinct diameter
-        uniq, inverse = np.unique(D, return_inverse=True)
-        bearings = [rolling if d == rolling.element_diameter else replace(rolling, element_diameter=float(d))
-                    for d in uniq]
+        # K_n depends on the element diameter, pitch diameter and groove factors among the varied fields:
+        # computed once per distinct combination (the contact constants' elliptic integrals)
+        geometry = np.stack([D, dm, fi, fo], axis=-1)
+        uniq, inverse = np.unique(geometry, axis=0, return_inverse=True)
+        inverse = inverse.reshape(-1)
+        base_geometry = (rolling.element_diameter, rolling.pitch_diameter, rolling.f_inner, rolling.f_outer)
+        bearings = [
+            rolling
+            if tuple(g) == base_geometry
+            else replace(rolling, element_diameter=float(g[0]), pitch_diameter=float(g[1]), f_inner=float(g[2]),
+                         f_outer=float(g[3]))
+            for g in uniq
+        ]
         K_n = np.array([b.K_n for b in bearings])[inverse]
         res = pass_stiffness(
             load, Z.astype(np.int64), K_n, rolling.exponent, 0.5 * clearance, rolling.contact_angle, D,
