@@ -516,3 +516,29 @@ def test_pass_stiffness_blocks_give_the_same_values(monkeypatch):
     blocked = arrays.pass_stiffness(*args, samples=8)
     for key in whole:
         assert np.array_equal(whole[key], blocked[key]), key
+
+
+@pytest.mark.parametrize(
+    "raw,vary,first",
+    [
+        # a range rule of the second key breaks at an earlier design than that of the first key
+        (_viscous(PAD), {"support.thickness": [2e-3, 3e-3, -1e-3], "support.width": [0.05, -0.1]}, 1),
+        # a rule between fields (no load on a bearing with play) before a range rule
+        (HERTZ, {"load.Q": [100.0, 0.0, 900.0], "bearing.Z": [8, 2]}, 1),
+        (PAD_BULK, {"support.E": [60e6, 40e9], "support.thickness": [2e-3, -2e-3]}, 1),
+    ],
+)
+def test_the_first_bad_design_of_a_grid_is_reported(raw, vary, first):
+    values, overrides = _grid(vary)
+    with pytest.raises(InputError) as ref:
+        machine_and_system(raw, overrides[first])
+    for j in range(first):  # the designs before it are fine
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", rbh.errors.RbhWarning)
+            machine_and_system(raw, overrides[j])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rbh.errors.RbhWarning)
+        b = _builder(raw, list(vary))
+        with pytest.raises(InputError) as got:
+            b.matrices(values, lambda j: overrides[j])
+    assert str(got.value) == str(ref.value)

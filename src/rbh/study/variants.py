@@ -371,6 +371,8 @@ class ArrayBuilder:
         :meth:`link_checks` of the same designs (no state is kept: a builder may serve several threads)."""
         N = len(next(iter(values.values())))
         vals = {k: np.asarray(values[k], dtype=float) for k in self.keys}
+        # the first design that breaks any rule (a field's range, or a rule between fields) is the one reported
+        first = None  # (design, key, rule)
         for key in self.keys:
             section, _, name = key.partition(".")
             rule = VECTOR_FIELDS[(section, _kinds(self.machine).get(section))][name]
@@ -378,8 +380,17 @@ class ArrayBuilder:
             if key == "bearing.Z":
                 with np.errstate(invalid="ignore"):
                     bad |= vals[key] != np.round(vals[key])
-            if np.any(bad):
-                self._refuse(int(np.flatnonzero(bad)[0]), key, vals[key], rule, overrides_of)
+            if np.any(bad) and (first is None or int(np.flatnonzero(bad)[0]) < first[0]):
+                first = (int(np.flatnonzero(bad)[0]), key, rule)
+        cross = self._cross_rules(vals, N)
+        if np.any(cross) and (first is None or int(np.flatnonzero(cross)[0]) < first[0]):
+            first = (int(np.flatnonzero(cross)[0]), None, None)
+        if first is not None:
+            j, key, rule = first
+            if key is not None:
+                self._refuse(j, key, vals[key], rule, overrides_of)
+            self.rebuild(overrides_of(j))  # the one-design path raises the user's error for this design
+            raise InputError("vary", dict(overrides_of(j)), "a variant the configuration reader accepts")
 
         def get(key):
             return vals[key] if key in vals else self._base[key]
@@ -415,7 +426,6 @@ class ArrayBuilder:
         elif kinds.get("support") in _LAYERS and any(k.startswith(("support.", "masses.")) for k in self.keys):
             from ..support.layer import viscous_damping_array
 
-            self._refuse_layer(vals, N, overrides_of)
             layer = self._layer(vals, N)
             k0 = self._layer_stiffness(layer)
             c = viscous_damping_array(k0, support.damping_law, support.omega_n, m_i, m_o)
@@ -455,19 +465,7 @@ class ArrayBuilder:
 
         Z, D, clearance = get("bearing.Z"), get(dkey), get("bearing.clearance")
         load = self.carried_loads(vals, N)
-        # the reader's rules between the geometry's fields (rbh.bearing.rolling.RollingBearing._validate)
-        dm, fi, fo = (get(f"bearing.{k}") for k in _CONTACT_KEYS)
-        with np.errstate(invalid="ignore"):
-            bad = (D >= dm) | (D >= dm * np.sin(np.pi / Z))
-            if rolling.element == "ball":
-                bad |= np.abs(clearance) >= 2 * (fi + fo - 1) * D
-            else:
-                bad |= np.abs(clearance) >= 0.1 * D
-            bad |= (np.hypot(load[:, 0], load[:, 1]) == 0) & (clearance >= 0)  # no loaded element: K_b undefined
-        if np.any(bad):
-            j = int(np.flatnonzero(bad)[0])
-            self.rebuild(overrides_of(j))  # raises the user's error for this design
-            raise InputError(dkey, float(D[j]), f"a bearing geometry the reader accepts (design {j})")
+        dm, fi, fo = (get(f"bearing.{k}") for k in _CONTACT_KEYS)  # the rules between them: checked in build
         # K_n depends on the element diameter, pitch diameter and groove factors among the varied fields:
         # computed once per distinct combination (the contact constants' elliptic integrals)
         geometry = np.stack([D, dm, fi, fo], axis=-1)
@@ -625,20 +623,41 @@ class ArrayBuilder:
     def _layer_warnings(self, vals, N: int) -> list:
         return _layer_warning_masks(self, vals, N)
 
-    def _refuse_layer(self, vals, N: int, overrides_of) -> None:
-        """The rules between fields of a layer's inline material: 9 K > E (1 + eta^2) (a positive G')."""
-        if "support.bulk_modulus" not in self._base or not any(f"support.{k}" in vals for k in _MATERIAL_KEYS):
-            return
+    def _cross_rules(self, vals, N: int) -> np.ndarray:
+        """Designs (N,) that break a rule between fields: a layer's inline 9 K > E (1 + eta^2) (a positive G'),
+        a Hertz bearing's geometry (:meth:`_hertz_rules`)."""
+        bad = np.zeros(N, dtype=bool)
+        if "support.bulk_modulus" in self._base and any(f"support.{k}" in vals for k in _MATERIAL_KEYS):
 
-        def get(name):
-            return np.broadcast_to(vals.get(f"support.{name}", self._base.get(f"support.{name}", 0.0)), (N,))
+            def get(name):
+                return np.broadcast_to(vals.get(f"support.{name}", self._base.get(f"support.{name}", 0.0)), (N,))
 
-        E, eta, K = get("E"), get("eta"), get("bulk_modulus")
-        bad = ~(9.0 * K > E * (1.0 + eta**2))
-        if np.any(bad):
-            j = int(np.flatnonzero(bad)[0])
-            self.rebuild(overrides_of(j))  # the one-design path raises the user's error for this design
-            raise InputError("support.bulk_modulus", float(K[j]), f"a bulk modulus > {E[j] * (1 + eta[j] ** 2) / 9:.6g} Pa")
+            E, eta, K = get("E"), get("eta"), get("bulk_modulus")
+            with np.errstate(invalid="ignore"):
+                bad |= ~(9.0 * K > E * (1.0 + eta**2))
+        if _kinds(self.machine)["bearing"] == "hertz" and any(k.startswith(("bearing.", "load.")) for k in vals):
+            bad |= self._hertz_rules(vals, N)
+        return bad
+
+    def _hertz_rules(self, vals, N: int) -> np.ndarray:
+        """The reader's rules between a Hertz bearing's fields (rbh.bearing.rolling.RollingBearing._validate, and
+        no load without a preload): designs (N,) that break one."""
+        rolling = self.machine.bearing.rolling
+
+        def get(key):
+            return np.broadcast_to(vals.get(key, self._base[key]), (N,))
+
+        Z, D, clearance = get("bearing.Z"), get(f"bearing.{rolling.element}_diameter"), get("bearing.clearance")
+        dm, fi, fo = (get(f"bearing.{k}") for k in _CONTACT_KEYS)
+        load = self.carried_loads(vals, N)
+        with np.errstate(invalid="ignore"):
+            bad = (D >= dm) | (D >= dm * np.sin(np.pi / Z))
+            if rolling.element == "ball":
+                bad |= np.abs(clearance) >= 2 * (fi + fo - 1) * D
+            else:
+                bad |= np.abs(clearance) >= 0.1 * D
+            bad |= (np.hypot(load[:, 0], load[:, 1]) == 0) & (clearance >= 0)  # no loaded element: K_b undefined
+        return bad
 
     def _matrix_blocks(self, section: str, vals, N: int):
         base = getattr(self.machine, section)
