@@ -51,13 +51,22 @@ def cases(n: int) -> list[tuple[str, dict, dict]]:
             pad,
             {"support.thickness": np.linspace(1e-3, 4e-3, half), "support.width": np.linspace(0.05, 0.1, n // half)},
         ),
-        ("bushing (thin-layer): thickness x E", bush,
-         {"support.thickness": np.linspace(1e-3, 4e-3, half), "support.E": np.linspace(30e6, 90e6, n // half)}),
+        (
+            "bushing (thin-layer): thickness x E",
+            bush,
+            {"support.thickness": np.linspace(1e-3, 4e-3, half), "support.E": np.linspace(30e6, 90e6, n // half)},
+        ),
         ("Hertz 6312: load.Q", copy.deepcopy(hertz), {"load.Q": np.linspace(500.0, 30000.0, n)}),
-        ("Hertz 6312: clearance x Z", copy.deepcopy(hertz),
-         {"bearing.clearance": np.linspace(-10e-6, 30e-6, half), "bearing.Z": np.arange(5, 5 + n // half) % 4 + 6}),
-        ("Hertz 6312: ball diameter x load.Q", copy.deepcopy(hertz),
-         {"bearing.ball_diameter": np.linspace(0.018, 0.024, half), "load.Q": np.linspace(1e3, 2e4, n // half)}),
+        (
+            "Hertz 6312: clearance x Z",
+            copy.deepcopy(hertz),
+            {"bearing.clearance": np.linspace(-10e-6, 30e-6, half), "bearing.Z": np.arange(5, 5 + n // half) % 4 + 6},
+        ),
+        (
+            "Hertz 6312: ball diameter x load.Q",
+            copy.deepcopy(hertz),
+            {"bearing.ball_diameter": np.linspace(0.018, 0.024, half), "load.Q": np.linspace(1e3, 2e4, n // half)},
+        ),
     ]
 
 

@@ -84,7 +84,10 @@ LAYER_CASES = [
     (PAD_SQUARE, {"support.width": [0.03, 0.1], "masses.m_o": [50.0, 400.0]}),
     (PAD_DISC, {"support.diameter": [0.01, 0.08, 0.4], "support.thickness": [1e-3, 5e-3], "support.nu": [0.45, 0.499]}),
     (_viscous(PAD_DISC, law="gent-lindley"), {"support.diameter": [0.01, 0.4], "support.E": [20e6, 90e6]}),
-    (PAD_BULK, {"support.bulk_modulus": [0.1e9, 2.5e9, 50e9], "support.width": [0.03, 0.2], "masses.m_i": [90.0, 200.0]}),
+    (
+        PAD_BULK,
+        {"support.bulk_modulus": [0.1e9, 2.5e9, 50e9], "support.width": [0.03, 0.2], "masses.m_i": [90.0, 200.0]},
+    ),
     (_viscous(PAD, omega_n="40 Hz"), {"support.thickness": [1e-3, 4e-3], "bearing.k": [5e7, 3e8]}),
     (_viscous(BUSH), {"support.thickness": [0.5e-3, 2e-3, 20e-3], "support.length": [5e-3, 0.03863, 0.5]}),
     (_viscous(BUSH), {"support.inner_radius": [5e-3, 0.07, 0.5], "support.nu": [0.0, 0.49, 0.4999]}),
@@ -123,16 +126,30 @@ def test_array_stiffness_laws_equal_the_one_pad_laws():
     for shape in ("rectangle", "disc"):
         for law in ("thin-layer", "gent-lindley"):
             got = cp.stiffness_array(
-                E, G, Kc, shape=shape, law=law, width=w, length=None if shape == "disc" else L, thickness=t,
-                pads_x=1, pads_y=2,
+                E,
+                G,
+                Kc,
+                shape=shape,
+                law=law,
+                width=w,
+                length=None if shape == "disc" else L,
+                thickness=t,
+                pads_x=1,
+                pads_y=2,
             )
             for j in range(0, N, 7):
                 mat = ConstantMaterial(float(E[j].real), float(E[j].imag / E[j].real), nu=float(nu[j]))
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", rbh.errors.RbhWarning)
                     pad = cp.CompressionPad(
-                        mat, float(t[j]), float(w[j]), shape=shape, length=None if shape == "disc" else float(L[j]),
-                        pads_x=1, pads_y=2, law=law,
+                        mat,
+                        float(t[j]),
+                        float(w[j]),
+                        shape=shape,
+                        length=None if shape == "disc" else float(L[j]),
+                        pads_x=1,
+                        pads_y=2,
+                        law=law,
                     )
                 want = pad.directional_stiffness(0.0)[0]
                 assert np.max(np.abs(got[j] - want)) <= 1e-12 * np.max(np.abs(want))
@@ -142,7 +159,9 @@ def test_array_stiffness_laws_equal_the_one_pad_laws():
             mat = ConstantMaterial(float(E[j].real), float(E[j].imag / E[j].real), nu=float(nu[j]))
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", rbh.errors.RbhWarning)
-                bush = bushing.Bushing(mat, float(w[j]), float(t[j] * np.geomspace(1e-3, 1, N)[j]), float(L[j]), law=law)
+                bush = bushing.Bushing(
+                    mat, float(w[j]), float(t[j] * np.geomspace(1e-3, 1, N)[j]), float(L[j]), law=law
+                )
             want = bush.directional_stiffness(0.0)[0]
             assert np.max(np.abs(got[j] - want)) <= 1e-12 * np.max(np.abs(want))
 
@@ -248,7 +267,9 @@ def test_layer_validity_warnings_are_counted():
     raw = _viscous(PAD)
     # S = w / (4 t) for the square: S < 1 for the two thickest of the four designs
     thick = np.array([2e-3, 5e-3, 30e-3, 40e-3])
-    with pytest.warns(rbh.errors.RbhWarning, match=r"2 warnings like this one in 4 designs: compression-pad: shape factor"):
+    with pytest.warns(
+        rbh.errors.RbhWarning, match=r"2 warnings like this one in 4 designs: compression-pad: shape factor"
+    ):
         b = _builder(raw, ["support.thickness"])
         b.matrices({"support.thickness": thick}, lambda j: [("support.thickness", float(thick[j]))])
     raw = _viscous(BUSH)
@@ -353,7 +374,9 @@ def test_linear_bearing_load_sweep_static_matches_rbh_static():
                 got = ds.static_displacement_m.values[a, b]
                 want = np.array([st[d] for d in system.dofs])
                 assert np.max(np.abs(got - want)) <= 1e-10 * max(np.max(np.abs(want)), 1e-300)
-                assert _rel(ds.support_strain.values[a, b] + 1e-300, st.links["support"].checks["strain"] + 1e-300) < 1e-10
+                assert (
+                    _rel(ds.support_strain.values[a, b] + 1e-300, st.links["support"].checks["strain"] + 1e-300) < 1e-10
+                )
 
 
 def test_hertz_sweep_matches_the_one_design_analyses(monkeypatch):
@@ -465,11 +488,15 @@ def test_a_hertz_design_that_does_not_converge_is_named(monkeypatch):
 
 def test_hertz_warnings_are_counted():
     Q = np.array([9000.0, 4e5, 5e5])  # the two heavy loads exceed the ISO 76 contact pressure
-    with pytest.warns(rbh.errors.RbhWarning, match=r"2 warnings like this one in 3 designs: bearing: the largest contact"):
+    with pytest.warns(
+        rbh.errors.RbhWarning, match=r"2 warnings like this one in 3 designs: bearing: the largest contact"
+    ):
         b = _builder(HERTZ, ["load.Q"])
         b.matrices({"load.Q": Q}, lambda j: [("load.Q", float(Q[j]))])
     c = np.array([0.0, 300e-6, 350e-6])  # above 1 % of the ball diameter: implausible
-    with pytest.warns(rbh.errors.RbhWarning, match=r"2 warnings like this one in 3 designs: implausible value: bearing.clearance"):
+    with pytest.warns(
+        rbh.errors.RbhWarning, match=r"2 warnings like this one in 3 designs: implausible value: bearing.clearance"
+    ):
         b = _builder(HERTZ, ["bearing.clearance"])
         b.matrices({"bearing.clearance": c}, lambda j: [("bearing.clearance", float(c[j]))])
 
@@ -486,11 +513,15 @@ def test_pass_stiffness_is_the_one_bearing_analysis():
     D = np.array([0.015, 0.022225, 0.018, 0.022225])
     cr = np.array([-5e-6, 0.0, 8e-6, 15e-6])
     load = np.array([[0.0, 300.0], [1000.0, 8000.0], [-5e4, 0.0], [0.0, 9000.0]])
-    bearings = [dataclasses.replace(rolling, Z=int(z), element_diameter=float(d), clearance=2 * float(c))
-                for z, d, c in zip(Z, D, cr)]
+    bearings = [
+        dataclasses.replace(rolling, Z=int(z), element_diameter=float(d), clearance=2 * float(c))
+        for z, d, c in zip(Z, D, cr)
+    ]
     K_n = np.array([b.K_n for b in bearings])
     for basis, cage in (("mean", None), ("cage_angle", 0.4)):
-        res = arrays.pass_stiffness(load, Z, K_n, rolling.exponent, cr, 0.0, D, cage_angle=cage, samples=12, basis=basis)
+        res = arrays.pass_stiffness(
+            load, Z, K_n, rolling.exponent, cr, 0.0, D, cage_angle=cage, samples=12, basis=basis
+        )
         assert res["converged"].all()
         for j, b in enumerate(bearings):
             ref = analyse(b, load[j], cage, 12, basis=basis)

@@ -41,8 +41,19 @@ def _approach(dx, dy, c, s, cr):
     return np.where(np.abs(raw) <= eps, 0.0, raw)
 
 
-def equilibrium(load, cage, Z, K_n, exponent: float, radial_clearance, contact_angle: float, element_diameter,
-                *, rtol: float = 1e-11, max_iter: int = 200):
+def equilibrium(
+    load,
+    cage,
+    Z,
+    K_n,
+    exponent: float,
+    radial_clearance,
+    contact_angle: float,
+    element_diameter,
+    *,
+    rtol: float = 1e-11,
+    max_iter: int = 200,
+):
     """Ring displacement (dx, dy) at which each row's elements carry its load; and which rows converged.
 
     Parameters
@@ -173,8 +184,19 @@ def _part(v, a: int, step: int, N: int) -> np.ndarray:
     return np.broadcast_to(np.asarray(v, dtype=float), (N,))[a : a + step]
 
 
-def pass_stiffness(load, Z, K_n, exponent: float, radial_clearance, contact_angle: float, element_diameter,
-                   *, cage_angle: float | None = None, samples: int = 32, basis: str = "mean") -> dict:
+def pass_stiffness(
+    load,
+    Z,
+    K_n,
+    exponent: float,
+    radial_clearance,
+    contact_angle: float,
+    element_diameter,
+    *,
+    cage_angle: float | None = None,
+    samples: int = 32,
+    basis: str = "mean",
+) -> dict:
     """K_b (N, 2, 2) of N designs under their loads (N, 2): :func:`rbh.bearing.distribution.analyse` over arrays.
 
     The cage angles of a design start at ``cage_angle`` (default: element 0 on its load line,
@@ -191,9 +213,18 @@ def pass_stiffness(load, Z, K_n, exponent: float, radial_clearance, contact_angl
         # memory: the iteration holds a few (rows, Z) arrays; designs are independent, so blocks give the same values
         step = max(1, _BLOCK // per_design)
         parts = [
-            pass_stiffness(load[a : a + step], Z[a : a + step], _part(K_n, a, step, N), exponent,
-                           _part(radial_clearance, a, step, N), contact_angle, _part(element_diameter, a, step, N),
-                           cage_angle=cage_angle, samples=samples, basis=basis)
+            pass_stiffness(
+                load[a : a + step],
+                Z[a : a + step],
+                _part(K_n, a, step, N),
+                exponent,
+                _part(radial_clearance, a, step, N),
+                contact_angle,
+                _part(element_diameter, a, step, N),
+                cage_angle=cage_angle,
+                samples=samples,
+                basis=basis,
+            )
             for a in range(0, N, step)
         ]
         return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
@@ -202,13 +233,18 @@ def pass_stiffness(load, Z, K_n, exponent: float, radial_clearance, contact_angl
     else:
         start = np.full(N, float(cage_angle))
     cages = start[:, None] + (2.0 * math.pi / Z[:, None]) * np.arange(samples)[None, :] / samples
-    rep = [np.repeat(np.broadcast_to(np.asarray(v, dtype=float), (N,)), samples)
-           for v in (K_n, radial_clearance, element_diameter)]
+    rep = [
+        np.repeat(np.broadcast_to(np.asarray(v, dtype=float), (N,)), samples)
+        for v in (K_n, radial_clearance, element_diameter)
+    ]
     Zr = np.repeat(Z, samples)
     loads = np.repeat(load, samples, axis=0)
     dx, dy, ok = equilibrium(loads, cages.ravel(), Zr, rep[0], exponent, rep[1], contact_angle, rep[2])
-    K = drop_cross_round_off(tangent_stiffness(np.nan_to_num(dx), np.nan_to_num(dy), cages.ravel(), Zr, rep[0],
-                                               exponent, rep[1], contact_angle))
+    K = drop_cross_round_off(
+        tangent_stiffness(
+            np.nan_to_num(dx), np.nan_to_num(dy), cages.ravel(), Zr, rep[0], exponent, rep[1], contact_angle
+        )
+    )
     K = K.reshape(N, samples, 2, 2)
     # the largest element load of each sample (for the contact-pressure check)
     psi, mask = _angles(cages.ravel(), Zr, int(Z.max()))

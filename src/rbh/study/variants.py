@@ -134,8 +134,18 @@ VECTOR_FIELDS: dict[tuple[str, str | None], dict[str, tuple]] = {
 }
 
 #: keys that may be varied without being in the base configuration (the reader has a default or a table)
-_DEFAULTED = {"support.eta", "load.Q", "load.angle", "bearing.clearance", "bearing.Z", "bearing.ball_diameter",
-              "bearing.roller_diameter", "bearing.pitch_diameter", "bearing.f_inner", "bearing.f_outer"}
+_DEFAULTED = {
+    "support.eta",
+    "load.Q",
+    "load.angle",
+    "bearing.clearance",
+    "bearing.Z",
+    "bearing.ball_diameter",
+    "bearing.roller_diameter",
+    "bearing.pitch_diameter",
+    "bearing.f_inner",
+    "bearing.f_outer",
+}
 #: a Hertz bearing's fields that change its contact constant K_n (computed once per distinct combination)
 _CONTACT_KEYS = ("pitch_diameter", "f_inner", "f_outer")
 
@@ -347,14 +357,26 @@ class ArrayBuilder:
             from ..support.compression_pad import stiffness_array
 
             return stiffness_array(
-                layer["E"], layer["G"], layer["Kc"], shape=support.shape, law=support.law, width=layer["width"],
-                length=layer["length"], thickness=layer["thickness"], pads_x=support.pads_x, pads_y=support.pads_y,
+                layer["E"],
+                layer["G"],
+                layer["Kc"],
+                shape=support.shape,
+                law=support.law,
+                width=layer["width"],
+                length=layer["length"],
+                thickness=layer["thickness"],
+                pads_x=support.pads_x,
+                pads_y=support.pads_y,
             )
         from ..support.bushing import stiffness_array
 
         return stiffness_array(
-            layer["G"], layer["Kc"], law=support.law, inner_radius=layer["inner_radius"],
-            thickness=layer["thickness"], length=layer["length"],
+            layer["G"],
+            layer["Kc"],
+            law=support.law,
+            inner_radius=layer["inner_radius"],
+            thickness=layer["thickness"],
+            length=layer["length"],
         )
 
     # ------------------------------------------------------------------ the build
@@ -475,14 +497,26 @@ class ArrayBuilder:
         bearings = [
             rolling
             if tuple(g) == base_geometry
-            else replace(rolling, element_diameter=float(g[0]), pitch_diameter=float(g[1]), f_inner=float(g[2]),
-                         f_outer=float(g[3]))
+            else replace(
+                rolling,
+                element_diameter=float(g[0]),
+                pitch_diameter=float(g[1]),
+                f_inner=float(g[2]),
+                f_outer=float(g[3]),
+            )
             for g in uniq
         ]
         K_n = np.array([b.K_n for b in bearings])[inverse]
         res = pass_stiffness(
-            load, Z.astype(np.int64), K_n, rolling.exponent, 0.5 * clearance, rolling.contact_angle, D,
-            cage_angle=bearing.cage_angle, samples=bearing.cage_samples,
+            load,
+            Z.astype(np.int64),
+            K_n,
+            rolling.exponent,
+            0.5 * clearance,
+            rolling.contact_angle,
+            D,
+            cage_angle=bearing.cage_angle,
+            samples=bearing.cage_samples,
             basis="mean" if bearing.cage_angle is None else "cage_angle",
         )
         if not res["converged"].all():
@@ -778,16 +812,30 @@ class ArrayBuilder:
                 from ..support.compression_pad import strains_array
 
                 checks = strains_array(
-                    d, layer["E"], layer["G"], layer["Kc"], shape=support.shape, law=support.law,
-                    width=layer["width"], length=layer["length"], thickness=layer["thickness"],
-                    pads_x=support.pads_x, pads_y=support.pads_y,
+                    d,
+                    layer["E"],
+                    layer["G"],
+                    layer["Kc"],
+                    shape=support.shape,
+                    law=support.law,
+                    width=layer["width"],
+                    length=layer["length"],
+                    thickness=layer["thickness"],
+                    pads_x=support.pads_x,
+                    pads_y=support.pads_y,
                 )
             else:
                 from ..support.bushing import strains_array
 
                 checks = strains_array(
-                    d, np.einsum("nij,nj->ni", Kb, d), layer["G"], layer["Kc"], law=support.law,
-                    inner_radius=layer["inner_radius"], thickness=layer["thickness"], length=layer["length"],
+                    d,
+                    np.einsum("nij,nj->ni", Kb, d),
+                    layer["G"],
+                    layer["Kc"],
+                    law=support.law,
+                    inner_radius=layer["inner_radius"],
+                    thickness=layer["thickness"],
+                    length=layer["length"],
                 )
             allowable = float(support.allowable_strain)
             out.update({("support", k): v for k, v in checks.items()})
@@ -875,11 +923,15 @@ def _layer_warning_masks(builder, vals, N: int) -> list:
     layer = builder._layer(vals, N)
     t = layer["thickness"]
     out = []
-    if "support.thickness" in vals or any(f"support.{k}" in vals for k in ("width", "length", "diameter",
-                                                                              "inner_radius")):
+    if "support.thickness" in vals or any(
+        f"support.{k}" in vals for k in ("width", "length", "diameter", "inner_radius")
+    ):
         # rbh.plausibility: a layer thicker than a size the configuration gives
-        sizes = [layer[k] for k in ("width", "length", "inner_radius") if k in layer and layer[k] is not None
-                 and (k in raw or (k == "width" and "diameter" in raw))]
+        sizes = [
+            layer[k]
+            for k in ("width", "length", "inner_radius")
+            if k in layer and layer[k] is not None and (k in raw or (k == "width" and "diameter" in raw))
+        ]
         if kind == "bushing" and "inner_radius" not in raw:
             sizes = [layer["length"]] if "length" in raw else []
         if sizes:

@@ -326,7 +326,13 @@ def stiffness_array(G, bulk_compliance, *, law, inner_radius, thickness, length)
         r = G * Kc / (1 - 2 * G * Kc / 3)
         D = _log_term_array(a, b)
         k = (
-            4 * np.pi * G * L * (1 + 2 * r) * (1 + 3 * r) * (a**2 + b**2)
+            4
+            * np.pi
+            * G
+            * L
+            * (1 + 2 * r)
+            * (1 + 3 * r)
+            * (a**2 + b**2)
             / ((1 + 3 * r) ** 2 * D + 4 * r * (1 + 2 * r) * (b**2 - a**2))
         )
     else:

@@ -586,8 +586,10 @@ def pressure_rectangle_array(G, bulk_compliance, width, length, thickness) -> np
     bounded whatever N and series length).
     """
     G, Kc, w, l, t = np.broadcast_arrays(
-        *(np.atleast_1d(np.asarray(v, dtype=c)) for v, c in ((G, complex), (bulk_compliance, complex),
-                                                              (width, float), (length, float), (thickness, float)))
+        *(
+            np.atleast_1d(np.asarray(v, dtype=c))
+            for v, c in ((G, complex), (bulk_compliance, complex), (width, float), (length, float), (thickness, float))
+        )
     )
     a, b = np.minimum(w, l), np.maximum(w, l)
     beta2 = 12 * G * Kc / t**2
