@@ -187,10 +187,10 @@ def test_implausible_values_warn_once_with_a_count():
 @pytest.mark.parametrize(
     "config,overrides,keys",
     [
-        ("compression_pad", {}, ["support.thickness"]),
+        ("bushing", {}, ["support.thickness"]),  # a frequency-dependent material: K(omega)
         ("bearing_6312", {}, ["bearing.contact_angle"]),  # a Hertz bearing's contact angle: design by design
         ("paper_extended", {}, ["support.thickness"]),
-        ("paper", {"support.damping": "hysteretic"}, ["support.thickness"]),
+        ("compression_pad", {}, ["support.pads_x"]),
         ("paper", {}, ["support.temperature"]),
         ("paper", {}, ["load.node"]),
         ("paper", {}, ["bearing.kx"]),  # not in the base: the reader's own rule (k or kx/ky) decides

@@ -37,6 +37,10 @@ def _rel(a, b):
     return np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)
 
 
+def _rel_complex(a, b):
+    return np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)
+
+
 def _builder(raw, keys):
     machine, system = machine_and_system(raw)
     why = variants.ArrayBuilder.reason(machine, keys)
@@ -63,8 +67,15 @@ def _compare(raw, vary):
     for i, got in enumerate((M, C, K)):
         want = np.stack([r[i] for r in ref])
         assert got.shape == want.shape
-        assert not np.iscomplexobj(got)
-        assert _rel(got, want) <= 1e-10, ("M", "C", "K")[i]
+        assert np.iscomplexobj(got) == (np.iscomplexobj(want) and bool(np.any(want.imag))), ("M", "C", "K")[i]
+        assert _rel_complex(got, want) <= 1e-10, ("M", "C", "K")[i]
+
+
+def _paper_hysteretic():
+    raw, _ = read_config("paper")
+    raw["support"]["damping"] = "hysteretic"
+    raw["support"].pop("omega_n", None)
+    return raw
 
 
 PAD_DISC = _viscous(PAD, shape="disc", diameter="80 mm")
@@ -76,7 +87,14 @@ PAD_BULK = _viscous(PAD, law="gent-lindley", pads_x=1, pads_y=2, damping="equiva
 PAD_BULK["support"].pop("nu")
 PAD_BULK["support"]["bulk_modulus"] = "2.5 GPa"
 
+PAD_HYSTERETIC = _viscous(PAD, damping="hysteretic")
+BUSH_HYSTERETIC = _viscous(BUSH, damping="hysteretic")
+
 LAYER_CASES = [
+    # hysteretic layers on constant materials: a constant complex K* = k'(1 + i eta), C = 0
+    (PAD_HYSTERETIC, {"support.thickness": [1e-3, 2e-3, 8e-3], "support.eta": [0.0, 0.12, 1.0]}),
+    (copy.deepcopy(PAD), {"support.width": [0.03, 0.2], "masses.m_o": [60.0, 300.0]}),  # the shipped example
+    (BUSH_HYSTERETIC, {"support.length": [0.01, 0.2], "support.E": [20e6, 200e6], "bearing.k": [5e7, 3e8]}),
     # the shipped rectangle (thin-layer law), thin to thick, near-incompressible to compressible
     (_viscous(PAD), {"support.thickness": [0.5e-3, 2e-3, 9e-3], "support.width": [0.02, 0.07354, 0.3]}),
     (_viscous(PAD), {"support.length": [0.01, 0.07354, 1.0], "support.nu": [-0.5, 0.3, 0.4999]}),
@@ -190,6 +208,9 @@ def test_rectangle_series_is_independent_of_the_other_designs():
         (PAD_DISC, {"support.diameter": [0.04, 0.12], "support.nu": [0.45, 0.4999]}),
         (_viscous(BUSH), {"support.thickness": [1e-3, 3e-3], "support.length": [0.02, 0.06]}),
         (_viscous(BUSH, law="long"), {"support.inner_radius": [0.03, 0.09], "support.E": [30e6, 90e6]}),
+        (copy.deepcopy(PAD), {"support.thickness": [1e-3, 2e-3, 6e-3], "support.width": [0.05, 0.1]}),  # hysteretic
+        (BUSH_HYSTERETIC, {"support.thickness": [1e-3, 3e-3], "masses.m_i": [100.0, 180.0]}),
+        (_paper_hysteretic(), {"support.thickness": [1.5e-3, 3e-3], "support.eta": [0.05, 0.3]}),
     ],
 )
 def test_layer_sweeps_match_the_one_design_analyses(monkeypatch, raw, vary):
@@ -212,18 +233,26 @@ def test_layer_sweeps_match_the_one_design_analyses(monkeypatch, raw, vary):
         monkeypatch.setattr(variants, "builder_for", lambda p: None)
         slow = sweep(raw, vary, outputs=["modes", "peaks", "static"], progress=False)
     names = [n for n in slow.data_vars if n.startswith("support_")]
-    assert "support_strain" in names and len(names) >= 6
-    for name in ["f_n_hz", "zeta", "peak_amplitude_m_per_n", "static_displacement_m"] + names:
+    assert "support_strain" in names and len(names) >= 3
+    # hysteretic designs one at a time: peaks by rbh.frf's bounded search (xatol 1e-9 f), not the kernel's root
+    hysteretic = raw["support"].get("damping", "hysteretic") == "hysteretic"
+    for name in ["f_n_hz", "f_d_hz", "zeta", "peak_f_hz", "peak_amplitude_m_per_n", "static_displacement_m"] + names:
         a, b = fast[name].values, slow[name].values
         assert np.array_equal(np.isnan(a), np.isnan(b)), name
         ok = ~np.isnan(b)
-        assert _rel(a[ok], b[ok]) < 1e-10, name
+        tol = 1e-8 if hysteretic and name.startswith("peak") else 1e-10
+        assert _rel(a[ok], b[ok]) < tol, name
+    assert np.array_equal(fast.n_peaks.values, slow.n_peaks.values)
     # and one design against rbh.static directly (an independent path: the layer's own strains())
     ov = {k: float(np.asarray(v)[-1]) for k, v in vary.items()}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", rbh.errors.RbhWarning)
-        st = rbh.static(machine_and_system(raw, list(ov.items()))[1])
+        system = machine_and_system(raw, list(ov.items()))[1]
+        st = rbh.static(system)
+        md = rbh.modal(system)  # its own per-mode iteration for a hysteretic layer
     last = fast.isel({k: -1 for k in vary})
+    assert _rel(last.f_n_hz.values, md.f_n_hz) < 1e-9
+    assert _rel(last.zeta.values, md.zeta) < 1e-9
     for key, value in st.links["support"].checks.items():
         assert abs(float(last[f"support_{key}"]) - value) <= 1e-10 * max(abs(value), 1e-300), key
 
@@ -279,17 +308,11 @@ def test_layer_validity_warnings_are_counted():
         b.matrices({"support.thickness": t}, lambda j: [("support.thickness", float(t[j]))])
 
 
-@pytest.mark.parametrize(
-    "raw,keys",
-    [
-        (PAD, ["support.thickness"]),  # hysteretic: a complex K
-        (BUSH, ["support.thickness"]),  # a frequency-dependent material at 40 degC (hysteretic)
-    ],
-)
-def test_layers_that_stay_design_by_design_say_why(raw, keys):
-    machine = machine_and_system(raw)[0]
-    why = variants.ArrayBuilder.reason(machine, keys)
-    assert isinstance(why, str) and "hysteretic" in why
+def test_layers_on_frequency_dependent_materials_stay_design_by_design():
+    machine = machine_and_system(BUSH)[0]  # a fractional-Zener material at 40 degC
+    why = variants.ArrayBuilder.reason(machine, ["support.thickness"])
+    assert isinstance(why, str) and "depends on frequency" in why
+    assert variants.ArrayBuilder.reason(machine_and_system(PAD)[0], ["support.thickness"]) is None
 
 
 def test_groove_factors_of_a_roller_bearing_say_why():

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import re
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -42,7 +43,13 @@ def evaluate_chunk(p: SweepPlan, start: int, stop: int, into: dict | None = None
             arrays = None  # a link check the array laws do not evaluate: design by design
         if arrays is not None:
             M, C, K, links = arrays.build(design_values(p, start, stop), lambda j: p.design_overrides(start + j))
-            _kernel(p, M, C, K, np.arange(N), out)
+            if np.iscomplexobj(K):  # a hysteretic layer: modes by the per-mode iteration, FRF by the expansion
+                if "modes" in p.outputs:
+                    for k, v in arrays.iterated_modes(M, C, K, lambda j: p.design_overrides(start + j)).items():
+                        out[k][:] = v
+                _kernel(replace(p, outputs=tuple(o for o in p.outputs if o != "modes")), M, C, K, np.arange(N), out)
+            else:
+                _kernel(p, M, C, K, np.arange(N), out)
             if "static" in p.outputs:
                 _static_arrays(p, arrays, K, links, out)
         else:

@@ -23,7 +23,7 @@ over arrays of designs:
 * the plausibility and validity warnings of the one-design path, once per
   kind with the number of designs concerned.
 
-Anything else (hysteretic or frequency-dependent layers, a material key of a
+Anything else (frequency-dependent layers, a material key of a
 material table, a temperature, a key that is not in the base configuration,
 the extended model) is not vectorised: :meth:`ArrayBuilder.reason` says why,
 and the sweep builds those variants one at a time.  tests/test_variants.py
@@ -240,11 +240,7 @@ class ArrayBuilder:
             s = machine.raw.get("support", {})
             if any(k in s for k in ("material", "temperature", "bulk_modulus")) or "nu" not in s:
                 return "the layer's material is not inline E, nu, eta"
-            if machine.support.damping_law == "hysteretic":
-                return "support.damping = 'hysteretic' (a complex K: solved design by design)"
         if kinds.get("support") in _LAYERS:
-            if machine.support.damping_law == "hysteretic":
-                return "support.damping = 'hysteretic' (a complex K: solved design by design)"
             if not machine.support.material.is_constant:
                 return "the layer's material depends on frequency (solved design by design)"
         from ..system import Coefficient2x2
@@ -381,7 +377,8 @@ class ArrayBuilder:
 
     # ------------------------------------------------------------------ the build
     def matrices(self, values: Mapping[str, np.ndarray], overrides_of: Callable[[int], list]):
-        """(M, C, K), each (N, n, n) real, of the designs whose varied values are ``values`` (SI, (N,)).
+        """(M, C, K), each (N, n, n), of the designs whose varied values are ``values`` (SI, (N,)): real, except K
+        complex (K* = k'(1 + i eta), C = 0) for a hysteretic layer (modes then by :meth:`iterated_modes`).
 
         ``overrides_of(j)`` gives design j's overrides (for the one-design path).  Emits the
         plausibility and validity warnings of the one-design path (one per kind, with a count).
@@ -421,7 +418,8 @@ class ArrayBuilder:
         blocks = {}
         warn_also = []  # (mask, text) of warnings found while building (the bearing's contact pressure)
         for link in self.system.links:
-            blocks[link.name] = (link.stiffness.constant.real, link.damping.constant.real)
+            k = link.stiffness.constant  # complex only for a hysteretic layer: K* = k'(1 + i eta), C = 0
+            blocks[link.name] = (k if np.iscomplexobj(k) and np.any(k.imag) else k.real, link.damping.constant.real)
         kinds = _kinds(self.machine)
         if kinds["bearing"] == "hertz":
             if any(k.startswith(("bearing.", "load.")) for k in self.keys):
@@ -433,7 +431,6 @@ class ArrayBuilder:
         support = self.machine.support
         if kinds.get("support") == "shear-pad" and any(k.startswith(("support.", "masses.")) for k in self.keys):
             # the viscous laws tune to the masses (omega_n = sqrt(k / m)): a mass changes C_pu too
-            from ..support.layer import viscous_damping_array
             from ..support.shear_pad import stiffness_array
 
             eta = vals.get("support.eta", float(support.material.eta))
@@ -441,17 +438,13 @@ class ArrayBuilder:
                 get("support.E"), get("support.nu"), eta, get("support.thickness"), get("support.area")
             )
             k0 = np.broadcast_to(k0, (N, 2))
-            c = viscous_damping_array(k0, support.damping_law, support.omega_n, m_i, m_o)
-            blocks["support"] = (_diag(k0.real), _diag(c))
+            blocks["support"] = _layer_blocks(k0, support, m_i, m_o)
         elif kinds.get("support") == "explicit" and any(k.startswith("support.") for k in self.keys):
             blocks["support"] = self._matrix_blocks("support", vals, N)
         elif kinds.get("support") in _LAYERS and any(k.startswith(("support.", "masses.")) for k in self.keys):
-            from ..support.layer import viscous_damping_array
-
             layer = self._layer(vals, N)
             k0 = self._layer_stiffness(layer)
-            c = viscous_damping_array(k0, support.damping_law, support.omega_n, m_i, m_o)
-            blocks["support"] = (_diag(k0.real), _diag(c))
+            blocks["support"] = _layer_blocks(k0, support, m_i, m_o)
             blocks["layer"] = layer
         M, C, K = self._assemble(blocks, {"i": m_i, "o": m_o}, N)
         from ..checks import constant_systems_ok
@@ -581,6 +574,33 @@ class ArrayBuilder:
         fy = np.where(np.abs(fy) < 1e-12 * Q, 0.0, fy)
         return np.stack([fx, fy], axis=-1)
 
+    def iterated_modes(self, M, C, K, overrides_of) -> dict:
+        """Modes (``f_n_hz``, ``f_d_hz``, ``zeta`` (N, n)) of designs with a hysteretic layer (a constant complex K).
+
+        The batched per-mode iteration of the one-at-a-time path (:func:`rbh.analysis.batch.iterated_modes`:
+        storage stiffness Re K, damping C + Im K / omega_r at each mode's own frequency), on the stacked
+        matrices; a design it does not settle goes through :func:`rbh.modal` (rebuilt by the one-design path),
+        as there.
+        """
+        from ..analysis import batch
+        from ..analysis.modal import modal
+
+        N, n = M.shape[:2]
+
+        def evaluate(omega):
+            shape = (N, omega.shape[1], n, n)
+            return np.broadcast_to(K[:, None], shape), np.broadcast_to(C[:, None], shape)
+
+        res = batch.iterated_modes(M, evaluate)
+        out = {k: np.array(res[k]) for k in ("f_n_hz", "f_d_hz", "zeta")}
+        for j in np.flatnonzero(~res["ok"]):
+            r = modal(self.rebuild(overrides_of(int(j)))[1])
+            k = min(len(r.modes), n)
+            for name in out:
+                out[name][j] = np.nan
+                out[name][j, :k] = getattr(r, name)[:k]
+        return out
+
     def _hertz_state(self, links, N: int) -> dict:
         """The Hertz bearing's static state of a :meth:`build`'s designs (the base's, broadcast, when neither
         the bearing nor the load is varied)."""
@@ -598,11 +618,11 @@ class ArrayBuilder:
 
         f = self.static_forces(links)
         if _kinds(self.machine)["bearing"] != "hertz":
-            return batch.static_deflection(K, f)
+            return batch.static_deflection(np.real(K), f)  # a hysteretic layer: its storage stiffness at 0 Hz
         N = K.shape[0]
         s = self.system
         st = self._hertz_state(links, N)
-        Ks = np.broadcast_to(links["blocks"]["support"][0], (N, 2, 2))
+        Ks = np.broadcast_to(np.real(links["blocks"]["support"][0]), (N, 2, 2))
         Q = st["load"]
         q = np.zeros((N, s.n))
         q_o = np.linalg.solve(Ks, Q[:, :, None])[:, :, 0]
@@ -713,7 +733,7 @@ class ArrayBuilder:
         for j, dof in enumerate(s.dofs):
             M[:, j, j] = masses[dof.split("_", 1)[1]]
         C = np.zeros((N, n, n))
-        K = np.zeros((N, n, n))
+        K = np.zeros((N, n, n), dtype=complex if any(np.iscomplexobj(blocks[lk.name][0]) for lk in s.links) else float)
         for link in s.links:
             sa, sb = s._node_slice(link.a), s._node_slice(link.b)
             for out, blk in zip((K, C), blocks[link.name]):
@@ -783,7 +803,7 @@ class ArrayBuilder:
             return np.broadcast_to(links["values"].get(key, self._base.get(key, np.nan)), (N,))
 
         if kind == "shear-pad":
-            Kb = np.broadcast_to(links["blocks"]["support"][0], (N, 2, 2))
+            Kb = np.broadcast_to(np.real(links["blocks"]["support"][0]), (N, 2, 2))
             F = np.einsum("nij,nj->ni", Kb, d)
             strain = mag / get("support.thickness")
             allowable = float(self.machine.support.allowable_strain)
@@ -807,7 +827,7 @@ class ArrayBuilder:
         elif kind in _LAYERS:
             support = self.machine.support
             layer = links["blocks"].get("layer") or self._layer({}, N)
-            Kb = np.broadcast_to(links["blocks"]["support"][0], (N, 2, 2))
+            Kb = np.broadcast_to(np.real(links["blocks"]["support"][0]), (N, 2, 2))
             if kind == "compression-pad":
                 from ..support.compression_pad import strains_array
 
@@ -994,9 +1014,19 @@ def _entry(raw: Mapping[str, Any], key: str):
     return node
 
 
+def _layer_blocks(k0, support, m_i, m_o):
+    """(K, C) (N, 2, 2) of a layer from its complex (k*_x, k*_y) (N, 2): k* itself with C = 0 (``hysteretic``),
+    or Re k* with the viscous law's C (:func:`rbh.support.layer.viscous_damping_array`)."""
+    if support.damping_law == "hysteretic":
+        return _diag(k0), np.zeros(k0.shape[:-1] + (2, 2))
+    from ..support.layer import viscous_damping_array
+
+    return _diag(k0.real), _diag(viscous_damping_array(k0, support.damping_law, support.omega_n, m_i, m_o))
+
+
 def _diag(k: np.ndarray) -> np.ndarray:
     """(N, 2) -> (N, 2, 2) diagonal."""
-    out = np.zeros(k.shape[:-1] + (2, 2))
+    out = np.zeros(k.shape[:-1] + (2, 2), dtype=k.dtype)
     out[..., 0, 0], out[..., 1, 1] = k[..., 0], k[..., 1]
     return out
 
