@@ -45,7 +45,13 @@ def cases(n: int) -> list[tuple[str, dict, dict]]:
     bush = _viscous("bushing")
     hertz, _ = read_config("bearing_6312")
     half = max(2, int(round(n**0.5)))
+    shipped, _ = read_config("compression_pad")  # damping = "hysteretic": a constant complex K
     return [
+        (
+            "compression pad as shipped (hysteretic): thickness x width",
+            shipped,
+            {"support.thickness": np.linspace(1e-3, 4e-3, half), "support.width": np.linspace(0.05, 0.1, n // half)},
+        ),
         (
             "compression pad (thin-layer rectangle): thickness x width",
             pad,
@@ -76,7 +82,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
     real = variants.builder_for
-    print(f"{'case':<58} {'designs':>7} {'arrays s':>9} {'one by one s':>13} {'ratio':>7}")
+    print(f"{'case':<60} {'designs':>7} {'arrays s':>9} {'one by one s':>13} {'ratio':>7}")
     for label, raw, vary in cases(args.designs):
         if "bearing.Z" in vary:
             vary["bearing.Z"] = np.unique(vary["bearing.Z"]).astype(float)
@@ -100,7 +106,7 @@ def main(argv=None) -> int:
         ok = ~np.isnan(slow.f_n_hz.values)
         err = np.max(np.abs(fast.f_n_hz.values[ok] - slow.f_n_hz.values[ok]) / np.abs(slow.f_n_hz.values[ok]))
         assert err < 1e-10, (label, err)
-        print(f"{label:<58} {N:>7d} {t_arr:>9.3f} {t_one:>13.3f} {t_one / t_arr:>7.1f}")
+        print(f"{label:<60} {N:>7d} {t_arr:>9.3f} {t_one:>13.3f} {t_one / t_arr:>7.1f}")
         variants.forget()
     return 0
 
