@@ -90,7 +90,23 @@ PAD_BULK["support"]["bulk_modulus"] = "2.5 GPa"
 PAD_HYSTERETIC = _viscous(PAD, damping="hysteretic")
 BUSH_HYSTERETIC = _viscous(BUSH, damping="hysteretic")
 
+
+def _paper_pad_material(material, **support):
+    """The paper's shear pad on another constant material (a shipped name or an inline bulk modulus)."""
+    raw, _ = read_config("paper")
+    for k in ("E", "nu", "eta"):
+        raw["support"].pop(k, None)
+    raw["support"].update(material)
+    raw["support"].update(support)
+    return raw
+
+
 LAYER_CASES = [
+    (_paper_pad_material({"material": "pu-paper"}), {"support.thickness": [1e-3, 4e-3], "support.area": [3e-3, 9e-3]}),
+    (
+        _paper_pad_material({"E": "60 MPa", "bulk_modulus": "2.5 GPa", "eta": 0.2}, damping="hysteretic"),
+        {"support.thickness": [1e-3, 4e-3], "masses.m_o": [80.0, 200.0]},
+    ),
     # hysteretic layers on constant materials: a constant complex K* = k'(1 + i eta), C = 0
     (PAD_HYSTERETIC, {"support.thickness": [1e-3, 2e-3, 8e-3], "support.eta": [0.0, 0.12, 1.0]}),
     (copy.deepcopy(PAD), {"support.width": [0.03, 0.2], "masses.m_o": [60.0, 300.0]}),  # the shipped example
@@ -211,6 +227,7 @@ def test_rectangle_series_is_independent_of_the_other_designs():
         (copy.deepcopy(PAD), {"support.thickness": [1e-3, 2e-3, 6e-3], "support.width": [0.05, 0.1]}),  # hysteretic
         (BUSH_HYSTERETIC, {"support.thickness": [1e-3, 3e-3], "masses.m_i": [100.0, 180.0]}),
         (_paper_hysteretic(), {"support.thickness": [1.5e-3, 3e-3], "support.eta": [0.05, 0.3]}),
+        (_paper_pad_material({"material": "pu-paper"}), {"support.area": [3e-3, 8e-3], "load.Q": [1e3, 2e4]}),
     ],
 )
 def test_layer_sweeps_match_the_one_design_analyses(monkeypatch, raw, vary):
@@ -306,6 +323,15 @@ def test_layer_validity_warnings_are_counted():
     with pytest.warns(rbh.errors.RbhWarning, match=r"2 warnings like this one in 3 designs: bushing: t / L"):
         b = _builder(raw, ["support.thickness"])
         b.matrices({"support.thickness": t}, lambda j: [("support.thickness", float(t[j]))])
+
+
+def test_a_shear_pad_on_a_material_table_allows_geometry_keys_only():
+    raw = _paper_pad_material({"material": "pu-paper"})
+    machine = machine_and_system(raw)[0]
+    assert variants.ArrayBuilder.reason(machine, ["support.area", "load.Q"]) is None
+    assert "support.E" in variants.ArrayBuilder.reason(machine, ["support.E"])  # E is in the material table
+    raw = _paper_pad_material({"material": "pu-shore-90a-typical"}, damping="hysteretic")
+    assert "depends on frequency" in variants.ArrayBuilder.reason(machine_and_system(raw)[0], ["support.area"])
 
 
 def test_layers_on_frequency_dependent_materials_stay_design_by_design():

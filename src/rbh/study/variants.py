@@ -236,9 +236,11 @@ class ArrayBuilder:
                 continue  # a default (the loss factor 0, no load, ...) or the bearing table's value: may be added
             if isinstance(value, bool) or not isinstance(value, (int, float, str)):
                 return f"{key} is not a single value in the base configuration"
-        if kinds.get("support") == "shear-pad":
-            s = machine.raw.get("support", {})
-            if any(k in s for k in ("material", "temperature", "bulk_modulus")) or "nu" not in s:
+        if kinds.get("support") == "shear-pad" and not _inline_shear_pad(machine):
+            # another constant material (a table, a shipped name, inline bulk_modulus): k = G*(0) A / t
+            if not machine.support.material.is_constant:
+                return "the layer's material depends on frequency (solved design by design)"
+            if any(str(k) in ("support.E", "support.nu", "support.eta") for k in keys):
                 return "the layer's material is not inline E, nu, eta"
         if kinds.get("support") in _LAYERS:
             if not machine.support.material.is_constant:
@@ -263,15 +265,9 @@ class ArrayBuilder:
         out = {"masses.m_i": float(machine.masses["i"]), "masses.m_o": float(machine.masses["o"])}
         support = machine.support
         if _kinds(machine).get("support") == "shear-pad":
-            mat = support.material
-            out.update(
-                {
-                    "support.thickness": float(support.thickness),
-                    "support.area": float(support.area),
-                    "support.E": float(mat.E),
-                    "support.nu": float(mat.nu),
-                }
-            )
+            out.update({"support.thickness": float(support.thickness), "support.area": float(support.area)})
+            if _inline_shear_pad(machine):
+                out.update({"support.E": float(support.material.E), "support.nu": float(support.material.nu)})
         if _kinds(machine).get("support") == "explicit" and support.thickness is not None:
             out["support.thickness"] = float(support.thickness)
         if _kinds(machine)["bearing"] == "hertz":
@@ -433,10 +429,14 @@ class ArrayBuilder:
             # the viscous laws tune to the masses (omega_n = sqrt(k / m)): a mass changes C_pu too
             from ..support.shear_pad import stiffness_array
 
-            eta = vals.get("support.eta", float(support.material.eta))
-            k0 = stiffness_array(
-                get("support.E"), get("support.nu"), eta, get("support.thickness"), get("support.area")
-            )
+            if _inline_shear_pad(self.machine):
+                eta = vals.get("support.eta", float(support.material.eta))
+                k0 = stiffness_array(
+                    get("support.E"), get("support.nu"), eta, get("support.thickness"), get("support.area")
+                )
+            else:  # ShearPad.stiffness_from_moduli with the material's 0 Hz G*
+                k = support.material.moduli(0.0).G[0] * (np.asarray(get("support.area")) / get("support.thickness"))
+                k0 = np.stack([k, k], axis=-1)
             k0 = np.broadcast_to(k0, (N, 2))
             blocks["support"] = _layer_blocks(k0, support, m_i, m_o)
         elif kinds.get("support") == "explicit" and any(k.startswith("support.") for k in self.keys):
@@ -1012,6 +1012,13 @@ def _entry(raw: Mapping[str, Any], key: str):
         except Exception:  # noqa: BLE001 - not a plain quantity: the caller treats it as not vectorisable
             return None
     return node
+
+
+def _inline_shear_pad(machine) -> bool:
+    """True when the shear pad's material is the paper's inline E, nu (and eta) (not a table, a name, a
+    bulk modulus or a temperature)."""
+    s = machine.raw.get("support", {})
+    return not any(k in s for k in ("material", "temperature", "bulk_modulus")) and "nu" in s
 
 
 def _layer_blocks(k0, support, m_i, m_o):
