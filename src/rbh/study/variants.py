@@ -457,7 +457,10 @@ class ArrayBuilder:
         return M, C, K, {"blocks": blocks, "values": vals}
 
     def _hertz_blocks(self, vals, N: int, overrides_of):
-        """(K_b, C_b) (N, 2, 2) of a Hertz bearing: the pass-mean tangent stiffness under each design's load."""
+        """(K_b, C_b, pressure, state) of a Hertz bearing's designs: K_b, C_b (N, 2, 2) (the pass-mean tangent
+        stiffness under each design's load, or at the cage angle), the designs (N,) above the ISO 76 contact
+        pressure, and the static state (load, deflection by the bearing's law, Q_max, p_max, C0) for
+        :meth:`static_displacements` and :meth:`link_checks`."""
         from dataclasses import replace
 
         from ..bearing.arrays import pass_stiffness
