@@ -622,3 +622,16 @@ def test_the_first_bad_design_of_a_grid_is_reported(raw, vary, first):
         with pytest.raises(InputError) as got:
             b.matrices(values, lambda j: overrides[j])
     assert str(got.value) == str(ref.value)
+
+
+def test_hysteretic_frf_matches_the_one_design_frf(monkeypatch):
+    """The full FRF of hysteretic pads over arrays (the complex modal expansion) against rbh.frf design by design."""
+    vary = {"support.thickness": [1e-3, 2e-3, 5e-3], "support.eta": [0.0, 0.12, 0.6]}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rbh.errors.RbhWarning)
+        fast = sweep(PAD_HYSTERETIC, vary, outputs=["frf"], progress=False)
+        monkeypatch.setattr(variants, "builder_for", lambda p: None)
+        slow = sweep(PAD_HYSTERETIC, vary, outputs=["frf"], progress=False)
+    for name in ("receptance_re_m_per_n", "receptance_im_m_per_n"):
+        a, b = fast[name].values, slow[name].values
+        assert np.max(np.abs(a - b)) <= 1e-10 * np.max(np.abs(b)), name
