@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import re
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -41,10 +42,23 @@ def evaluate_chunk(p: SweepPlan, start: int, stop: int, into: dict | None = None
         if arrays is not None and "static" in p.outputs and not arrays.covers(p.link_checks):
             arrays = None  # a link check the array laws do not evaluate: design by design
         if arrays is not None:
+            n_caught = len(caught)
             M, C, K, links = arrays.build(design_values(p, start, stop), lambda j: p.design_overrides(start + j))
-            _kernel(p, M, C, K, np.arange(N), out)
-            if "unbalance" in p.outputs:
-                _unbalance_arrays(p, arrays, M, C, K, out)
+            if np.iscomplexobj(K) and "unbalance" in p.outputs:
+                # a hysteretic layer: the unbalance output goes through the one-design analysis, as for a
+                # complex K built one by one (unbalance_path 2); the build's warnings come again from there
+                del caught[n_caught:]
+                arrays = None
+            elif np.iscomplexobj(K):  # a hysteretic layer: modes by the per-mode iteration, FRF by the expansion
+                if "modes" in p.outputs:
+                    for k, v in arrays.iterated_modes(M, C, K, lambda j: p.design_overrides(start + j)).items():
+                        out[k][:] = v
+                _kernel(replace(p, outputs=tuple(o for o in p.outputs if o != "modes")), M, C, K, np.arange(N), out)
+            else:
+                _kernel(p, M, C, K, np.arange(N), out)
+                if "unbalance" in p.outputs:
+                    _unbalance_arrays(p, arrays, M, C, K, out)
+        if arrays is not None:
             if "static" in p.outputs:
                 _static_arrays(p, arrays, K, links, out)
         else:
@@ -196,10 +210,8 @@ def _unbalance_constant(p: SweepPlan, machines, systems, M, C, K, idx, out: dict
 
 def _static_arrays(p: SweepPlan, arrays, K, links, out: dict) -> None:
     """Static deflection and the link checks of vectorised variants (linear links: one batched solve)."""
-    from ..analysis import batch
-
     s = arrays.system
-    q = batch.static_deflection(K, s.static_force())
+    q = arrays.static_displacements(K, links)  # the designs' own load.Q, load.angle; a Hertz bearing's own law
     out["static_displacement_m"] = q
     deflection = {}
     for link in s.links:
