@@ -115,8 +115,10 @@ def test_expansion_outputs_of_another_direction_are_exactly_zero():
     assert np.all(H[:, 2, 0] != 0)
 
 
-def test_a_nearly_defective_root_is_refused_by_the_self_check_and_solved_directly():
+def test_a_nearly_defective_root_is_refused_by_the_self_check_and_solved_directly(monkeypatch):
     # one mass on a critically damped support: a double real root, eigenvectors nearly parallel
+    # (the closed form of rbh.analysis.block_receptance would take this block: tests/test_block_receptance.py)
+    monkeypatch.setattr(receptance_module, "checked_block_receptance", lambda *args: (None, None))
     m, k = 10.0, 4.0e6
     c = 2 * np.sqrt(k * m)
     link = Link("support", "i", None, Coefficient2x2.diagonal(k), Coefficient2x2.diagonal(c))

@@ -2,7 +2,10 @@
 
 * undamped (C = 0, K real symmetric): the real modal sum of
   :mod:`rbh.analysis.undamped` (unbounded exactly at a resonance);
-* constant coefficients: the self-checked modal expansion of
+* constant real coefficients, the requested DOFs in groups of one or two
+  DOFs (a direction of the paper model): the closed-form rational function
+  of :mod:`rbh.analysis.block_receptance`, checked at probe frequencies;
+* other constant coefficients: the self-checked modal expansion of
   :mod:`rbh.analysis.modal_expansion` (poles and residues per coupled
   group of DOFs: in closed form for a real group of one or two DOFs, else
   from one eigen-decomposition);
@@ -19,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..system import System
+from .block_receptance import checked_block_receptance
 from .direct_frf import direct
 from .modal_expansion import cached_expansion
 from .undamped import is_undamped, undamped_receptance
@@ -61,9 +65,11 @@ def _plan_and_evaluate(system: System, in_idx, out_idx, omega):
     if is_undamped(system):
         found = _Undamped(system, in_idx, out_idx)
     elif system.is_constant:
-        # the self-check's probe frequencies are evaluated together with these
-        found, H = cached_expansion(system, in_idx, out_idx, omega)
-        found = found or _Direct(system, in_idx, out_idx)
+        # the checks' probe frequencies are evaluated together with these
+        found, H = checked_block_receptance(system, in_idx, out_idx, omega)
+        if found is None:
+            found, H = cached_expansion(system, in_idx, out_idx, omega)
+            found = found or _Direct(system, in_idx, out_idx)
     else:
         found = _Direct(system, in_idx, out_idx)
     system.cache[key] = found
