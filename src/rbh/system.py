@@ -20,8 +20,9 @@ PU" support): its DOFs are removed and links to it act on the foundation.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Callable, Mapping, Sequence
+
+import math
 
 import numpy as np
 
@@ -29,6 +30,28 @@ from .errors import InputError
 from .results import Travels
 
 __all__ = ["Coefficient2x2", "Link", "System", "coupled_groups", "dof_names", "state_matrix"]
+
+
+class cached_property:
+    """A value computed once per instance on first access and kept in its ``__dict__``.
+
+    As :func:`functools.cached_property`, without the lock that Python 3.11's
+    version takes on every first access (a fresh System reads several of these
+    before its first FRF point, and the instance is immutable: there is
+    nothing to guard).
+    """
+
+    def __init__(self, func):
+        self.func, self.attrname, self.__doc__ = func, func.__name__, func.__doc__
+
+    def __set_name__(self, owner, name):
+        self.attrname = name
+
+    def __get__(self, instance, owner=None):
+        if instance is None:
+            return self
+        value = instance.__dict__[self.attrname] = self.func(instance)
+        return value
 
 
 def state_matrix(m: np.ndarray, K: np.ndarray, C: np.ndarray) -> np.ndarray:
@@ -251,7 +274,7 @@ class Link:
 
 #: attributes a System derives and caches; not part of its state (rebuilt where a pickled system lands)
 # cached on the instance, not state
-_DERIVED = ("_constant_mck", "constant_lists", "cache", "dofs", "all_dofs", "is_constant")
+_DERIVED = ("_constant_mck", "constant_lists", "cache", "dofs", "all_dofs", "is_constant", "_dof_index")
 
 
 @dataclass(frozen=True)
@@ -280,7 +303,7 @@ class System(Travels):
 
     def __post_init__(self):
         for node, m in self.masses.items():
-            if not (np.isfinite(m) and m > 0):
+            if not (math.isfinite(m) and m > 0):  # math: one Python number (np.isfinite costs ~1 us a call)
                 raise InputError(f"masses.m_{node}", m, "a mass > 0 in kg")
         known = set(self.masses)
         for link in self.links:
@@ -322,8 +345,16 @@ class System(Travels):
             raise InputError(what, dof, f"a DOF name, one of {', '.join(self.all_dofs)}")
         return self.all_dofs.index(dof)
 
+    @cached_property
+    def _dof_index(self) -> dict:
+        """Active DOF name -> matrix index."""
+        return {d: i for i, d in enumerate(self.dofs)}
+
     def index(self, dof: str, what: str = "dof") -> int:
         """Matrix index of an active DOF; a clear error for unknown or fixed DOFs."""
+        found = self._dof_index.get(dof) if isinstance(dof, str) else None
+        if found is not None:
+            return found
         self._all_index(dof, what)
         if dof not in self.dofs:
             node = dof.split("_", 1)[1]
@@ -394,27 +425,40 @@ class System(Travels):
         n = len(dofs)
         masses = self.masses
         m = [float(masses[d[2:]]) for d in dofs]  # a DOF name is "x_<node>" or "y_<node>"
-        start = {d[2:]: i for i, d in enumerate(dofs) if d[0] == "x"}
+        start = {dofs[i][2:]: i for i in range(0, n, 2)}  # a node's DOFs are x then y
         blocks = [(link, link.stiffness.constant_list, link.damping.constant_list) for link in self.links]
-        # complex only where a link is: Coefficient2x2 stores a constant without imaginary part as float
+        # complex only where a link is: Coefficient2x2 stores a constant without imaginary part as float;
+        # each matrix is then all float or all complex (its zeros 0j), which the analyses read off K[0][0]
         kinds = [any(x[w][1] for x in blocks) for w in (1, 2)]
         K = [[0j if kinds[0] else 0.0] * n for _ in range(n)]
         C = [[0j if kinds[1] else 0.0] * n for _ in range(n)]
         for link, (k_const, _), (c_const, _) in blocks:
             a = None if link.a is None else start.get(link.a)
             b = None if link.b is None else start.get(link.b)
-            for out, const in ((K, k_const), (C, c_const)):
-                for i, row in enumerate(const):
-                    for j, v in enumerate(row):
-                        if not v:
-                            continue  # adding 0 changes nothing (no -0.0 can arise from +0)
-                        if a is not None:
-                            out[a + i][a + j] += v
-                        if b is not None:
-                            out[b + i][b + j] += v
-                        if a is not None and b is not None:
-                            out[a + i][b + j] -= v
-                            out[b + i][a + j] -= v
+            for out, ((v00, v01), (v10, v11)) in ((K, k_const), (C, c_const)):
+                # unrolled 2x2 block: adding an exact 0 changes nothing, so no entry is skipped
+                if a is not None:
+                    r0, r1 = out[a], out[a + 1]
+                    r0[a] += v00
+                    r0[a + 1] += v01
+                    r1[a] += v10
+                    r1[a + 1] += v11
+                if b is not None:
+                    r0, r1 = out[b], out[b + 1]
+                    r0[b] += v00
+                    r0[b + 1] += v01
+                    r1[b] += v10
+                    r1[b + 1] += v11
+                    if a is not None:
+                        r0[a] -= v00
+                        r0[a + 1] -= v01
+                        r1[a] -= v10
+                        r1[a + 1] -= v11
+                        r0, r1 = out[a], out[a + 1]
+                        r0[b] -= v00
+                        r0[b + 1] -= v01
+                        r1[b] -= v10
+                        r1[b + 1] -= v11
         # complex parts that cancel in the sum leave a real matrix (as the links' own constants are stored)
         K, C = (
             [[v.real for v in row] for row in X] if kind and not any(v.imag for row in X for v in row) else X

@@ -41,7 +41,7 @@ import math
 
 import numpy as np
 
-from ..system import System, coupled_groups
+from ..system import System
 from . import compiled
 from .block_residues import block_poles_residues
 
@@ -62,15 +62,32 @@ def _constant_lists(system: System):
     The set-up of the expansion works on Python numbers: for a few DOFs each array call costs more than
     the arithmetic it does.
     """
-    found = system.cache.get("constant-lists")
+    cache = system.cache
+    found = cache.get("constant-lists")
     if found is None:
         m, Cl, Kl = system.constant_lists
-        n = len(m)
-        # M is diagonal: K and C alone couple DOFs
-        linked = [[bool(Kl[i][j] or Cl[i][j]) for j in range(n)] for i in range(n)]
-        real = not any(isinstance(v, complex) for X in (Kl, Cl) for row in X for v in row)
-        found = system.cache["constant-lists"] = (m, Kl, Cl, coupled_groups(linked), real)
+        # each matrix is all float or all complex (System.constant_lists)
+        real = not m or not (isinstance(Kl[0][0], complex) or isinstance(Cl[0][0], complex))
+        found = cache["constant-lists"] = (m, Kl, Cl, _groups(Kl, Cl), real)
     return found
+
+
+def _groups(Kl, Cl) -> list[list[int]]:
+    """Groups of DOFs coupled by the off-diagonal entries of K or C (M is diagonal), as :func:`rbh.system.coupled_groups`."""
+    n = len(Kl)
+    group = list(range(n))  # a label per DOF: the smallest index of its group so far
+    for i in range(n):
+        Ki, Ci = Kl[i], Cl[i]
+        for j in range(n):
+            if j != i and (Ki[j] or Ci[j]):
+                gi, gj = group[i], group[j]
+                if gi != gj:
+                    lo, hi = (gi, gj) if gi < gj else (gj, gi)
+                    group = [lo if g == hi else g for g in group]
+    out = {}
+    for j, g in enumerate(group):
+        out.setdefault(g, []).append(j)
+    return list(out.values())
 
 
 def constant_groups(system: System) -> list[list[int]]:
