@@ -42,41 +42,63 @@ from . import compiled
 __all__ = ["BlockReceptance", "block_receptance", "checked_block_receptance"]
 
 
-def _group_terms(m, K, C, g, rows, cols, nin):
-    """(monic p coefficients (p4, p3, p2, p1, p0), [(flat entry, n2, n1, n0)]) of group ``g``; None if not finite."""
+def _group_terms(m, K, C, g, pairs):
+    """Monic p coefficients (p4, p3, p2, p1, p0), [(flat entry, n2, n1, n0)], D, [(lo, li)] of group ``g``.
+
+    ``pairs``: (flat entry, local output, local input) of the group's requested entries.  D holds
+    (mass, damping, stiffness) of D_00, D_01, D_10, D_11 (of D_00 alone for one DOF), D_jk(s) =
+    m s^2 + c s + k: what the check inverts entry-wise, at the local (lo, li) of each term.
+    """
     if len(g) == 1:
         (j,) = g
-        mj = m[j]
-        p = (0.0, 0.0, 1.0, C[j][j] / mj, K[j][j] / mj)
-        terms = [(ro * nin + co, 0.0, 0.0, 1.0 / mj) for ro, _ in rows for co, _ in cols]
-    else:
-        a, b = g
-        m0, m1 = m[a], m[b]
-        k00, k01, k10, k11 = K[a][a], K[a][b], K[b][a], K[b][b]
-        c00, c01, c10, c11 = C[a][a], C[a][b], C[b][a], C[b][b]
-        lead = m0 * m1
-        p = (
-            1.0,
-            (m0 * c11 + m1 * c00) / lead,
-            (m0 * k11 + m1 * k00 + c00 * c11 - c01 * c10) / lead,
-            (c00 * k11 + k00 * c11 - c01 * k10 - k01 * c10) / lead,
-            (k00 * k11 - k01 * k10) / lead,
-        )
-        # adj D = [[D11, -D01], [-D10, D00]], D_jk(s) = m_j s^2 [j = k] + C_jk s + K_jk
-        entry = {
-            (0, 0): (m1, c11, k11),
-            (1, 1): (m0, c00, k00),
-            (0, 1): (0.0, -c01, -k01),
-            (1, 0): (0.0, -c10, -k10),
-        }
-        terms = []
-        for ro, lo in rows:
-            for co, li in cols:
-                n2, n1, n0 = entry[(lo, li)]
-                terms.append((ro * nin + co, n2 / lead, n1 / lead, n0 / lead))
-    if not all(math.isfinite(v) for v in p) or not all(math.isfinite(v) for t in terms for v in t[1:]):
-        return None
-    return p, terms
+        mj, cj, kj = m[j], C[j][j], K[j][j]
+        p = (0.0, 0.0, 1.0, cj / mj, kj / mj)
+        return p, [(e, 0.0, 0.0, 1.0 / mj) for e, _, _ in pairs], ((mj, cj, kj),), [(0, 0)] * len(pairs)
+    a, b = g
+    m0, m1 = m[a], m[b]
+    Ka, Kb, Ca, Cb = K[a], K[b], C[a], C[b]
+    k00, k01, k10, k11 = Ka[a], Ka[b], Kb[a], Kb[b]
+    c00, c01, c10, c11 = Ca[a], Ca[b], Cb[a], Cb[b]
+    r = 1.0 / (m0 * m1)  # p monic: everything divided by the leading coefficient
+    p = (
+        1.0,
+        (m0 * c11 + m1 * c00) * r,
+        (m0 * k11 + m1 * k00 + c00 * c11 - c01 * c10) * r,
+        (c00 * k11 + k00 * c11 - c01 * k10 - k01 * c10) * r,
+        (k00 * k11 - k01 * k10) * r,
+    )
+    D = ((m0, c00, k00), (0.0, c01, k01), (0.0, c10, k10), (m1, c11, k11))  # D00, D01, D10, D11
+    terms = []
+    for e, lo, li in pairs:
+        # adj D = [[D11, -D01], [-D10, D00]]
+        if lo == li:
+            n2, n1, n0 = D[3] if lo == 0 else D[0]
+            terms.append((e, n2 * r, n1 * r, n0 * r))
+        else:
+            _, n1, n0 = D[1] if lo == 0 else D[2]
+            terms.append((e, 0.0, -n1 * r, -n0 * r))
+    return p, terms, D, [(lo, li) for _, lo, li in pairs]
+
+
+def _closed_at(p, term, w: float) -> complex:
+    """The closed form of one entry at one frequency, in Python numbers (the arithmetic of the array kernel)."""
+    p4, p3, p2, p1, p0 = p
+    _, n2, n1, n0 = term
+    x = w * w
+    P = complex((x - p2) * x + p0, w * (p1 - p3 * x)) if p4 else complex(p0 - x, w * p1)
+    return complex(n0 - n2 * x, w * n1) / P if P else complex("inf")
+
+
+def _solve_at(D, lo: int, li: int, w: float) -> complex:
+    """Entry (lo, li) of D(i w)^-1 of a block, by the entry-wise inverse (the check's reference)."""
+    x = w * w
+    d = [complex(k - mm * x, c * w) for mm, c, k in D]
+    if len(d) == 1:
+        return 1.0 / d[0] if d[0] else complex("inf")
+    det = d[0] * d[3] - d[1] * d[2]
+    if not det:
+        return complex("inf")
+    return (d[3 - 3 * li] if lo == li else -d[1 + lo]) / det  # adj D = [[D11, -D01], [-D10, D00]]
 
 
 def _on_imaginary_axis(p) -> bool:
@@ -118,21 +140,25 @@ def block_receptance(m, K, C, groups, in_idx, out_idx, real: bool):
     if not real:
         return None
     nin = len(in_idx)
-    found = []
+    found, covered = [], 0
     for g in groups:
-        rows = [(r, g.index(j)) for r, j in enumerate(out_idx) if j in g]
-        if not rows:
-            continue
-        cols = [(c, g.index(j)) for c, j in enumerate(in_idx) if j in g]
-        if not cols:
-            continue  # no input in this group: those entries are exactly 0
+        pairs = [
+            (ro * nin + co, g.index(jo), g.index(ji))
+            for ro, jo in enumerate(out_idx)
+            if jo in g
+            for co, ji in enumerate(in_idx)
+            if ji in g
+        ]
+        if not pairs:
+            continue  # no input or no output in this group: those entries are exactly 0
         if len(g) > 2:
             return None
-        group = _group_terms(m, K, C, g, rows, cols, nin)
-        if group is None:
+        group = _group_terms(m, K, C, g, pairs)
+        if not all(map(math.isfinite, group[0])) or not all(math.isfinite(v) for t in group[1] for v in t[1:]):
             return None
         found.append(group)
-    return BlockReceptance((len(out_idx), nin), found, groups, in_idx, out_idx)
+        covered += len(pairs)
+    return BlockReceptance((len(out_idx), nin), found, in_idx, out_idx, covered)
 
 
 class BlockReceptance:
@@ -146,23 +172,39 @@ class BlockReceptance:
     #: Frequencies evaluated per block, so that the temporaries stay in cache on long grids.
     BLOCK = 4096
 
-    def __init__(self, shape, groups_terms, groups, in_idx, out_idx):
+    def __init__(self, shape, groups_terms, in_idx, out_idx, covered):
         self.shape = shape
-        self._terms = groups_terms
-        # the modal expansion (for the compiled sum) is found by these
-        self._groups, self._in, self._out = groups, list(in_idx), list(out_idx)
-        self._unbounded = any(_on_imaginary_axis(p) for p, _ in groups_terms)
+        self._terms = [(p, terms) for p, terms, _, _ in groups_terms]
+        self._blocks_D = [(D, locs) for _, _, D, locs in groups_terms]
+        self._in, self._out = list(in_idx), list(out_idx)  # the modal expansion (compiled sum) is found by these
+        self._all = covered == shape[0] * shape[1]  # every entry computed: H needs no zeros first
+        self._unbounded = any(_on_imaginary_axis(p) for p, _ in self._terms)
         #: pole rows the modal sum would have (its measure of work for :func:`rbh.analysis.compiled.kernels`)
-        self.rows = sum(8 if p[0] else 4 for p, _ in groups_terms)
+        self.rows = sum(8 if p[0] else 4 for p, _ in self._terms)
 
-    def probe_frequencies(self) -> np.ndarray:
+    def probe_frequencies(self) -> list[float]:
         """0, 0.5 and 2 times a bound of the blocks' undamped frequencies (rad/s): where the plan is checked.
 
         The bound is sqrt(k/m) of a single DOF, and sqrt(p2) (the sum of the two omega^2 of the undamped
         pair, plus the damping terms) of a block of two.
         """
         scale = max((math.sqrt(abs(p[2] if p[0] else p[4])) for p, _ in self._terms), default=1.0)
-        return np.array([0.0, 0.5 * scale, 2.0 * scale])
+        return [0.0, 0.5 * scale, 2.0 * scale]
+
+    def check(self, rtol: float) -> bool:
+        """Whether the closed form agrees with the entry-wise inverse of each block at the probe frequencies.
+
+        To ``rtol`` of the largest |H| there, in Python numbers; a singular
+        probe (inf) or a nan fails.
+        """
+        got, ref = [], []
+        for w in self.probe_frequencies():
+            for (p, terms), (D, locs) in zip(self._terms, self._blocks_D):
+                for t, (lo, li) in zip(terms, locs):
+                    got.append(_closed_at(p, t, w))
+                    ref.append(_solve_at(D, lo, li, w))
+        tol = rtol * (max(map(abs, ref)) if ref else 1.0)
+        return math.isfinite(tol) and all(abs(a - b) <= tol for a, b in zip(got, ref))
 
     #: the system whose modal expansion is used where the compiled sum is (set once the plan is checked)
     system = None
@@ -178,7 +220,7 @@ class BlockReceptance:
             expansion = cached_expansion(system, self._in, self._out)
             if expansion is not None:
                 return expansion(omega)
-        H = np.zeros((nf, self.shape[0] * self.shape[1]), dtype=complex)
+        H = (np.empty if self._all else np.zeros)((nf, self.shape[0] * self.shape[1]), dtype=complex)
         if self._terms:
             if self._unbounded:
                 with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -202,9 +244,8 @@ class BlockReceptance:
         N = np.empty(nf, dtype=complex)
         for (p4, p3, p2, p1, p0), terms in self._terms:
             re, im = P.real, P.imag
-            if p4:
-                np.multiply(x, p4, out=re)
-                re -= p2
+            if p4:  # p4 = 1 (monic)
+                np.subtract(x, p2, out=re)
                 re *= x
                 re += p0
                 np.multiply(x, -p3, out=im)
@@ -226,27 +267,17 @@ class BlockReceptance:
 def checked_block_receptance(system, in_idx, out_idx, omega):
     """(plan, H at ``omega``) of the closed form for a constant system, checked; (None, None) where it does not apply.
 
-    The check compares the plan at :meth:`BlockReceptance.probe_frequencies`
-    with the entry-wise inverse of each block's D (a different expansion of
-    the same 2x2 solve) to :data:`~rbh.analysis.modal_expansion.SELF_CHECK_RTOL`
-    of the largest |H| there; the probes are evaluated together with
-    ``omega`` (one pass).  A plan that fails it is not used.
+    The check (:meth:`BlockReceptance.check`) compares the closed form with the
+    entry-wise inverse of each block's D (a different expansion of the same
+    2x2 solve) at three probe frequencies, to
+    :data:`~rbh.analysis.modal_expansion.SELF_CHECK_RTOL` of the largest |H|
+    there.  A plan that fails it is not used.
     """
-    from .modal_expansion import SELF_CHECK_RTOL, _constant_lists, _probe_direct
+    from .modal_expansion import SELF_CHECK_RTOL, _constant_lists
 
-    *lists, groups, real = _constant_lists(system)
-    plan = block_receptance(*lists, groups, in_idx, out_idx, real)
-    if plan is None:
-        return None, None
-    probe = plan.probe_frequencies()
-    ref = _probe_direct(None, None, None, groups, probe, in_idx, out_idx, lists)
-    # the numpy path (plan.system is not set yet); the grid with it unless the compiled sum takes it
-    fast = bool(plan._terms) and compiled.kernels(omega.size * plan.rows) is not None
-    both = plan(probe if fast else np.concatenate([probe, omega]))
-    got = both[:3].ravel().tolist()
-    # in Python numbers (a few entries); a singular probe (inf) or a nan anywhere fails the check
-    tol = SELF_CHECK_RTOL * (max(abs(b) for b in ref) or 1.0)
-    if not (math.isfinite(tol) and all(abs(a - b) <= tol for a, b in zip(got, ref))):
+    m, K, C, groups, real = _constant_lists(system)
+    plan = block_receptance(m, K, C, groups, in_idx, out_idx, real)
+    if plan is None or not plan.check(SELF_CHECK_RTOL):
         return None, None
     plan.system = system
-    return plan, plan(omega) if fast else both[3:]
+    return plan, plan(omega)
