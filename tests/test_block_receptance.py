@@ -223,8 +223,9 @@ def test_where_the_compiled_sum_is_used_the_modal_expansion_takes_the_grid(monke
     monkeypatch.setenv("RBH_COMPILED", "1")
     system = _chain()
     H = receptance(system, OMEGA, "y_i", "y_o")
-    assert isinstance(_plan(system, ["y_i"], ["y_o"]), BlockReceptance)
-    assert modal_expansion.cached_expansion(system, [1], [3]) is not None  # made for the compiled sum
+    plan = _plan(system, ["y_i"], ["y_o"])
+    assert isinstance(plan, BlockReceptance)
+    assert isinstance(plan._expansion, modal_expansion.ModalExpansion)  # made for the compiled sum
     monkeypatch.setenv("RBH_COMPILED", "0")
     assert _pointwise(H, receptance(_chain(), OMEGA, "y_i", "y_o")) < TOL
     assert _pointwise(H, _solve(system, OMEGA, ["y_i"], ["y_o"])) < TOL

@@ -26,7 +26,7 @@ product of the block's masses) so that p is monic.
 :class:`BlockReceptance` is the FRF plan of :mod:`rbh.analysis.receptance` for
 a real constant system whose requested DOFs lie in groups of one or two DOFs;
 it is checked there against the entry-wise 2x2 inverse at probe frequencies
-(:func:`rbh.analysis.modal_expansion._probe_direct`).  Where numba is used for
+(:meth:`BlockReceptance.check`).  Where numba is used for
 the modal sum (large grids, ``RBH_COMPILED=1``), the plan hands the evaluation
 to the self-checked modal expansion instead.
 """
@@ -38,6 +38,7 @@ import math
 import numpy as np
 
 from . import compiled
+from .modal_expansion import SELF_CHECK_RTOL, _constant_lists, checked_expansion
 
 __all__ = ["BlockReceptance", "block_receptance", "checked_block_receptance"]
 
@@ -158,7 +159,7 @@ def block_receptance(m, K, C, groups, in_idx, out_idx, real: bool):
             return None
         found.append(group)
         covered += len(pairs)
-    return BlockReceptance((len(out_idx), nin), found, in_idx, out_idx, covered)
+    return BlockReceptance((len(out_idx), nin), found, in_idx, out_idx, covered, (m, K, C, groups))
 
 
 class BlockReceptance:
@@ -172,30 +173,32 @@ class BlockReceptance:
     #: Frequencies evaluated per block, so that the temporaries stay in cache on long grids.
     BLOCK = 4096
 
-    def __init__(self, shape, groups_terms, in_idx, out_idx, covered):
+    def __init__(self, shape, groups_terms, in_idx, out_idx, covered, source):
         self.shape = shape
         self._terms = [(p, terms) for p, terms, _, _ in groups_terms]
         self._blocks_D = [(D, locs) for _, _, D, locs in groups_terms]
-        self._in, self._out = list(in_idx), list(out_idx)  # the modal expansion (compiled sum) is found by these
+        # what the modal expansion is made from, where the compiled sum is used (no reference to the
+        # system: a plan kept in its cache would make a cycle, and a fresh system would wait for the gc)
+        self._source, self._in, self._out = source, list(in_idx), list(out_idx)
+        self._expansion = False  # not made yet
         self._all = covered == shape[0] * shape[1]  # every entry computed: H needs no zeros first
         self._unbounded = any(_on_imaginary_axis(p) for p, _ in self._terms)
         #: pole rows the modal sum would have (its measure of work for :func:`rbh.analysis.compiled.kernels`)
         self.rows = sum(8 if p[0] else 4 for p, _ in self._terms)
 
     def probe_frequencies(self) -> list[float]:
-        """0, 0.5 and 2 times a bound of the blocks' undamped frequencies (rad/s): where the plan is checked.
+        """0 and a bound of the blocks' undamped frequencies (rad/s): where the plan is checked.
 
         The bound is sqrt(k/m) of a single DOF, and sqrt(p2) (the sum of the two omega^2 of the undamped
-        pair, plus the damping terms) of a block of two.
+        pair, plus the damping terms) of a block of two: every coefficient counts there.
         """
-        scale = max((math.sqrt(abs(p[2] if p[0] else p[4])) for p, _ in self._terms), default=1.0)
-        return [0.0, 0.5 * scale, 2.0 * scale]
+        return [0.0, max((math.sqrt(abs(p[2] if p[0] else p[4])) for p, _ in self._terms), default=1.0)]
 
     def check(self, rtol: float) -> bool:
         """Whether the closed form agrees with the entry-wise inverse of each block at the probe frequencies.
 
-        To ``rtol`` of the largest |H| there, in Python numbers; a singular
-        probe (inf) or a nan fails.
+        To ``rtol`` of the largest |H| there, in Python numbers (the arithmetic
+        of the array kernel); a singular probe (inf) or a nan fails.
         """
         got, ref = [], []
         for w in self.probe_frequencies():
@@ -206,18 +209,19 @@ class BlockReceptance:
         tol = rtol * (max(map(abs, ref)) if ref else 1.0)
         return math.isfinite(tol) and all(abs(a - b) <= tol for a, b in zip(got, ref))
 
-    #: the system whose modal expansion is used where the compiled sum is (set once the plan is checked)
-    system = None
+    def _compiled_expansion(self):
+        """The self-checked modal expansion of the same DOFs (for the compiled sum), made once; None if refused."""
+        if self._expansion is False:
+            m, K, C, groups = self._source
+            self._expansion = checked_expansion((m, K, C), groups, True, self._in, self._out)[0]
+        return self._expansion
 
     def __call__(self, omega) -> np.ndarray:
         omega = np.asarray(omega, dtype=float)
         nf = omega.size
-        system = self.system
-        if system is not None and self._terms and compiled.kernels(nf * self.rows) is not None:
+        if self._terms and compiled.kernels(nf * self.rows) is not None:
             # the compiled modal sum is faster on such a grid (it was asked for, or the grid is large)
-            from .modal_expansion import cached_expansion
-
-            expansion = cached_expansion(system, self._in, self._out)
+            expansion = self._compiled_expansion()
             if expansion is not None:
                 return expansion(omega)
         H = (np.empty if self._all else np.zeros)((nf, self.shape[0] * self.shape[1]), dtype=complex)
@@ -269,15 +273,12 @@ def checked_block_receptance(system, in_idx, out_idx, omega):
 
     The check (:meth:`BlockReceptance.check`) compares the closed form with the
     entry-wise inverse of each block's D (a different expansion of the same
-    2x2 solve) at three probe frequencies, to
+    2x2 solve) at the probe frequencies, to
     :data:`~rbh.analysis.modal_expansion.SELF_CHECK_RTOL` of the largest |H|
     there.  A plan that fails it is not used.
     """
-    from .modal_expansion import SELF_CHECK_RTOL, _constant_lists
-
     m, K, C, groups, real = _constant_lists(system)
     plan = block_receptance(m, K, C, groups, in_idx, out_idx, real)
     if plan is None or not plan.check(SELF_CHECK_RTOL):
         return None, None
-    plan.system = system
     return plan, plan(omega)

@@ -45,7 +45,7 @@ from ..system import System
 from . import compiled
 from .block_residues import block_poles_residues
 
-__all__ = ["ModalExpansion", "SELF_CHECK_RTOL", "cached_expansion"]
+__all__ = ["ModalExpansion", "SELF_CHECK_RTOL", "cached_expansion", "checked_expansion"]
 
 #: Relative agreement with the direct solve required at the self-check's probe frequencies.
 SELF_CHECK_RTOL = 1e-9
@@ -75,17 +75,18 @@ def _constant_lists(system: System):
 def _groups(Kl, Cl) -> list[list[int]]:
     """Groups of DOFs coupled by the off-diagonal entries of K or C (M is diagonal), as :func:`rbh.system.coupled_groups`."""
     n = len(Kl)
-    group = list(range(n))  # a label per DOF: the smallest index of its group so far
+    label = list(range(n))  # per DOF, the smallest index of its group so far
     for i in range(n):
         Ki, Ci = Kl[i], Cl[i]
-        for j in range(n):
-            if j != i and (Ki[j] or Ci[j]):
-                gi, gj = group[i], group[j]
-                if gi != gj:
-                    lo, hi = (gi, gj) if gi < gj else (gj, gi)
-                    group = [lo if g == hi else g for g in group]
+        for j in range(i + 1, n):
+            if Ki[j] or Ci[j] or Kl[j][i] or Cl[j][i]:
+                a, b = label[i], label[j]
+                if a != b:
+                    if a > b:
+                        a, b = b, a
+                    label = [a if g == b else g for g in label]
     out = {}
-    for j, g in enumerate(group):
+    for j, g in enumerate(label):
         out.setdefault(g, []).append(j)
     return list(out.values())
 
@@ -390,6 +391,30 @@ def _probe_direct(M, C, K, groups, omega, in_idx, out_idx, lists=None) -> list:
     return X
 
 
+def checked_expansion(lists, groups, real, in_idx, out_idx, omega=None):
+    """(the self-checked modal expansion or None if unusable, H at ``omega`` or None), from the constant lists.
+
+    ``lists`` is (diag M, K, C) as Python lists, ``groups`` the groups of DOFs
+    they couple and ``real`` whether K and C are real (:func:`_constant_lists`).
+    See :func:`cached_expansion` for the check.
+    """
+    M = C = K = None  # the set-up needs only the Python lists (no arrays of M, C, K are made for it)
+    expansion = ModalExpansion(M, C, K, groups, in_idx, out_idx, lists, real)
+    H = None
+    if expansion.ok:
+        probe = np.array([0.0, 0.5, 2.0]) * expansion.probe_scale
+        ref = _probe_direct(M, C, K, groups, probe, in_idx, out_idx, lists)
+        if omega is None:
+            got = expansion(probe)
+        else:
+            both = expansion(np.concatenate([probe, omega]))
+            got, H = both[:3], both[3:]
+        # in Python numbers (a few entries); a singular probe (inf) or a nan anywhere fails the check
+        tol = SELF_CHECK_RTOL * (max(abs(b) for b in ref) or 1.0)
+        expansion.ok = math.isfinite(tol) and all(abs(a - b) <= tol for a, b in zip(got.ravel().tolist(), ref))
+    return (expansion, H) if expansion.ok else (None, None)
+
+
 def cached_expansion(system: System, in_idx, out_idx, omega=None):
     """The self-checked modal expansion of a constant system for these DOFs, cached on it; None if unusable.
 
@@ -407,21 +432,7 @@ def cached_expansion(system: System, in_idx, out_idx, omega=None):
     if key in cache:
         found = cache[key]
         return found if omega is None else (found, None if found is None else found(omega))
-    # the set-up needs only the Python lists (no arrays of M, C, K are made for it)
     *lists, groups, real = _constant_lists(system)
-    M = C = K = None
-    expansion = ModalExpansion(M, C, K, groups, in_idx, out_idx, lists, real)
-    H = None
-    if expansion.ok:
-        probe = np.array([0.0, 0.5, 2.0]) * expansion.probe_scale
-        ref = _probe_direct(M, C, K, groups, probe, in_idx, out_idx, lists)
-        if omega is None:
-            got = expansion(probe)
-        else:
-            both = expansion(np.concatenate([probe, omega]))
-            got, H = both[:3], both[3:]
-        # in Python numbers (a few entries); a singular probe (inf) or a nan anywhere fails the check
-        tol = SELF_CHECK_RTOL * (max(abs(b) for b in ref) or 1.0)
-        expansion.ok = math.isfinite(tol) and all(abs(a - b) <= tol for a, b in zip(got.ravel().tolist(), ref))
-    found = cache[key] = expansion if expansion.ok else None
-    return found if omega is None else (found, H if found is not None else None)
+    found, H = checked_expansion(lists, groups, real, in_idx, out_idx, omega)
+    cache[key] = found
+    return found if omega is None else (found, H)
