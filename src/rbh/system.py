@@ -305,16 +305,18 @@ class System(Travels):
         for node, m in self.masses.items():
             if not (math.isfinite(m) and m > 0):  # math: one Python number (np.isfinite costs ~1 us a call)
                 raise InputError(f"masses.m_{node}", m, "a mass > 0 in kg")
-        known = set(self.masses)
+        known = self.masses
         for link in self.links:
-            for node in (link.a, link.b):
-                if node is not None and node not in known:
-                    raise ValueError(f"link {link.name!r} names unknown node {node!r}")
+            a, b = link.a, link.b
+            if (a is not None and a not in known) or (b is not None and b not in known):
+                node = a if a is not None and a not in known else b
+                raise ValueError(f"link {link.name!r} names unknown node {node!r}")
         for node in self.fixed:
             if node not in known:
                 raise ValueError(f"fixed node {node!r} is not a node")
         for dof in self.static_load:
-            if dof not in self.all_dofs:
+            # the DOF names are "x_<node>" and "y_<node>" of every node (all_dofs, not built for this)
+            if not (isinstance(dof, str) and dof[:2] in ("x_", "y_") and dof[2:] in known):
                 node = dof.split("_", 1)[-1]
                 raise InputError("load.node", node, "a node of the model, one of " + ", ".join(self.nodes))
 
@@ -334,7 +336,8 @@ class System(Travels):
     @cached_property
     def dofs(self) -> tuple[str, ...]:
         """The active (free) DOF names, in matrix order."""
-        return tuple(d for node in self.nodes if node not in self.fixed for d in dof_names(node))
+        fixed = self.fixed
+        return tuple(d for node in self.masses if node not in fixed for d in (f"x_{node}", f"y_{node}"))
 
     @property
     def n(self) -> int:
@@ -429,9 +432,13 @@ class System(Travels):
         blocks = [(link, link.stiffness.constant_list, link.damping.constant_list) for link in self.links]
         # complex only where a link is: Coefficient2x2 stores a constant without imaginary part as float;
         # each matrix is then all float or all complex (its zeros 0j), which the analyses read off K[0][0]
-        kinds = [any(x[w][1] for x in blocks) for w in (1, 2)]
-        K = [[0j if kinds[0] else 0.0] * n for _ in range(n)]
-        C = [[0j if kinds[1] else 0.0] * n for _ in range(n)]
+        k_complex = c_complex = False
+        for _, (_, kc), (_, cc) in blocks:
+            k_complex, c_complex = k_complex or kc, c_complex or cc
+        zero = 0j if k_complex else 0.0
+        K = [[zero] * n for _ in range(n)]
+        zero = 0j if c_complex else 0.0
+        C = [[zero] * n for _ in range(n)]
         for link, (k_const, _), (c_const, _) in blocks:
             a = None if link.a is None else start.get(link.a)
             b = None if link.b is None else start.get(link.b)
@@ -460,10 +467,10 @@ class System(Travels):
                         r1[b] -= v10
                         r1[b + 1] -= v11
         # complex parts that cancel in the sum leave a real matrix (as the links' own constants are stored)
-        K, C = (
-            [[v.real for v in row] for row in X] if kind and not any(v.imag for row in X for v in row) else X
-            for X, kind in ((K, kinds[0]), (C, kinds[1]))
-        )
+        if k_complex and not any(v.imag for row in K for v in row):
+            K = [[v.real for v in row] for row in K]
+        if c_complex and not any(v.imag for row in C for v in row):
+            C = [[v.real for v in row] for row in C]
         return m, C, K
 
     @cached_property

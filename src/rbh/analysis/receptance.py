@@ -92,7 +92,9 @@ def receptance(system: System, omega, inputs, outputs) -> np.ndarray:
     inputs, outputs : str or sequence of str
         DOF names.
     """
-    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    omega = np.asarray(omega, dtype=float)
+    if not omega.ndim:
+        omega = omega.reshape(1)
     key = ("frf-plan-names", _as_tuple(inputs), _as_tuple(outputs))
     found = system.cache.get(key)
     if found is not None:
