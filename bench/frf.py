@@ -35,6 +35,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 import rbh  # noqa: E402
+from rbh.analysis import modal_expansion  # noqa: E402
 from rbh.analysis.frf import receptance  # noqa: E402
 from rbh.config import machine_from_dict, read_config  # noqa: E402
 from rbh.system import Coefficient2x2, Link, System  # noqa: E402
@@ -204,7 +205,9 @@ def compiled_main(sizes=(2_000, 20_000, 200_000)):
         repeat = 20 if npts <= 20_000 else 3
         _, t_b, Hb = best(lambda: batched_solve(system, w, i_in, i_out), 3)  # CPU time, as the others
         receptance(system, w, "y_i", "y_o")
-        exp = system.cache[("frf-expansion", (i_in,), (i_out,))]
+        # the modal expansion (the kernel the compiled sum replaces; a numpy-path FRF uses the closed form
+        # of rbh.analysis.block_receptance and does not make it)
+        exp = modal_expansion.cached_expansion(system, [i_in], [i_out])
 
         def cold():
             system.cache.clear()

@@ -443,29 +443,34 @@ class System(Travels):
             a = None if link.a is None else start.get(link.a)
             b = None if link.b is None else start.get(link.b)
             for out, ((v00, v01), (v10, v11)) in ((K, k_const), (C, c_const)):
-                # unrolled 2x2 block: adding an exact 0 changes nothing, so no entry is skipped
+                # the 2x2 block unrolled; its x-y terms only where there are any (adding 0 changes nothing)
+                cross = bool(v01 or v10)
                 if a is not None:
                     r0, r1 = out[a], out[a + 1]
                     r0[a] += v00
-                    r0[a + 1] += v01
-                    r1[a] += v10
                     r1[a + 1] += v11
+                    if cross:
+                        r0[a + 1] += v01
+                        r1[a] += v10
                 if b is not None:
                     r0, r1 = out[b], out[b + 1]
                     r0[b] += v00
-                    r0[b + 1] += v01
-                    r1[b] += v10
                     r1[b + 1] += v11
+                    if cross:
+                        r0[b + 1] += v01
+                        r1[b] += v10
                     if a is not None:
                         r0[a] -= v00
-                        r0[a + 1] -= v01
-                        r1[a] -= v10
                         r1[a + 1] -= v11
+                        if cross:
+                            r0[a + 1] -= v01
+                            r1[a] -= v10
                         r0, r1 = out[a], out[a + 1]
                         r0[b] -= v00
-                        r0[b + 1] -= v01
-                        r1[b] -= v10
                         r1[b + 1] -= v11
+                        if cross:
+                            r0[b + 1] -= v01
+                            r1[b] -= v10
         # complex parts that cancel in the sum leave a real matrix (as the links' own constants are stored)
         if k_complex and not any(v.imag for row in K for v in row):
             K = [[v.real for v in row] for row in K]

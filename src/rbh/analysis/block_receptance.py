@@ -93,13 +93,19 @@ def _closed_at(p, term, w: float) -> complex:
 def _solve_at(D, lo: int, li: int, w: float) -> complex:
     """Entry (lo, li) of D(i w)^-1 of a block, by the entry-wise inverse (the check's reference)."""
     x = w * w
-    d = [complex(k - mm * x, c * w) for mm, c, k in D]
-    if len(d) == 1:
-        return 1.0 / d[0] if d[0] else complex("inf")
-    det = d[0] * d[3] - d[1] * d[2]
+    if len(D) == 1:
+        (mm, c, k), = D
+        d = complex(k - mm * x, c * w)
+        return 1.0 / d if d else complex("inf")
+    (m0, c00, k00), (_, c01, k01), (_, c10, k10), (m1, c11, k11) = D
+    d00, d11 = complex(k00 - m0 * x, c00 * w), complex(k11 - m1 * x, c11 * w)
+    d01, d10 = complex(k01, c01 * w), complex(k10, c10 * w)
+    det = d00 * d11 - d01 * d10
     if not det:
         return complex("inf")
-    return (d[3 - 3 * li] if lo == li else -d[1 + lo]) / det  # adj D = [[D11, -D01], [-D10, D00]]
+    if lo == li:  # adj D = [[D11, -D01], [-D10, D00]]
+        return (d11 if lo == 0 else d00) / det
+    return -(d01 if lo == 0 else d10) / det
 
 
 def _on_imaginary_axis(p) -> bool:
@@ -201,8 +207,9 @@ class BlockReceptance:
         of the array kernel); a singular probe (inf) or a nan fails.
         """
         got, ref = [], []
-        for w in self.probe_frequencies():
-            for (p, terms), (D, locs) in zip(self._terms, self._blocks_D):
+        probes = self.probe_frequencies()
+        for (p, terms), (D, locs) in zip(self._terms, self._blocks_D):
+            for w in probes:
                 for t, (lo, li) in zip(terms, locs):
                     got.append(_closed_at(p, t, w))
                     ref.append(_solve_at(D, lo, li, w))
