@@ -10,6 +10,7 @@ figure is the best CPU time (``time.process_time``) per call over the
 rounds; the ratio is the figure that carries over between machines.
 
     PYTHONPATH=src:bench python bench/frf_cold.py --before f62f44d [--rounds 6] [--calls 300]
+    PYTHONPATH=src:bench python bench/frf_cold.py --stages   # this tree's cold call, stage by stage
 """
 
 from __future__ import annotations
@@ -68,13 +69,75 @@ def cold_timer(package, frf, w):
     return run, frf(system, w, "y_i", "y_o")[:, 0, 0]
 
 
+def stages(points: int, calls: int, rounds: int) -> int:
+    """Each stage of this tree's cold call timed alone (fresh systems made beforehand, the gc off while timing)."""
+    import gc
+
+    from rbh.analysis import block_receptance as bk, modal_expansion as me, undamped
+
+    system = rbh.load_machine("paper").system()
+    System = type(system)
+    w = 2 * np.pi * np.linspace(0, 200, points)
+
+    def new(*steps):
+        def make():
+            out = System(system.masses, system.links, system.fixed, system.static_load, system.info)
+            for step in steps:
+                step(out)
+            return out
+
+        return make
+
+    def timed(fn, setup=None) -> float:
+        best = float("inf")
+        for _ in range(rounds):
+            objs = [setup() for _ in range(calls)] if setup else [None] * calls
+            gc.disable()
+            c0 = time.process_time()
+            for o in objs:
+                fn(o)
+            best = min(best, (time.process_time() - c0) / calls)
+            gc.enable()
+        return best * 1e6
+
+    m, K, C, groups, real = me._constant_lists(system)
+    iy, oy = [system.index("y_i")], [system.index("y_o")]
+    plan = bk.block_receptance(m, K, C, groups, iy, oy, real)
+    is_constant = lambda o: o.is_constant  # noqa: E731
+    lists = lambda o: o.constant_lists  # noqa: E731
+    rows = [
+        ("new System (validation)", lambda o: new()(), None),
+        ("DOF indices of the pair", lambda o: (o.index("y_i", "input"), o.index("y_o", "output")), new()),
+        ("is_constant", is_constant, new()),
+        ("M, C, K as Python lists (System.constant_lists)", lists, new(is_constant)),
+        ("coupled groups and realness (modal_expansion._constant_lists)", me._constant_lists, new(is_constant, lists)),
+        ("undamped test (is_undamped)", undamped.is_undamped, new(is_constant, lists)),
+        ("closed-form coefficients (block_receptance)", lambda o: bk.block_receptance(m, K, C, groups, iy, oy, real), None),
+        ("check at the two probe frequencies", lambda o: plan.check(1e-9), None),
+        (f"the closed form at {points} points", lambda o: plan(w), None),
+        ("whole cold call (fresh System + receptance)", lambda o: receptance(new()(), w, "y_i", "y_o"), None),
+    ]
+    print(
+        f"cold FRF y_o / y_i by stage, paper model; numpy {np.__version__}; load average {os.getloadavg()[0]:.1f} on "
+        f"{os.cpu_count()} cores; best CPU time of {rounds} rounds of {calls} calls, us per call"
+    )
+    for name, fn, setup in rows:
+        print(f"  {name:<64} {timed(fn, setup):7.1f}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--before", required=True, help="git revision to compare with")
+    parser.add_argument("--before", help="git revision to compare with")
+    parser.add_argument("--stages", action="store_true", help="time the stages of this tree's cold call instead")
     parser.add_argument("--rounds", type=int, default=6)
     parser.add_argument("--calls", type=int, default=300)
     parser.add_argument("--points", type=int, default=2000)
     args = parser.parse_args(argv)
+    if args.stages:
+        return stages(args.points, args.calls, args.rounds)
+    if not args.before:
+        parser.error("give --before REVISION (or --stages)")
     w = 2 * np.pi * np.linspace(0, 200, args.points)
     with tempfile.TemporaryDirectory() as tmp:
         before_pkg, before_frf = import_revision(args.before, Path(tmp))
