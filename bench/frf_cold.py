@@ -112,7 +112,11 @@ def stages(points: int, calls: int, rounds: int) -> int:
         ("M, C, K as Python lists (System.constant_lists)", lists, new(is_constant)),
         ("coupled groups and realness (modal_expansion._constant_lists)", me._constant_lists, new(is_constant, lists)),
         ("undamped test (is_undamped)", undamped.is_undamped, new(is_constant, lists)),
-        ("closed-form coefficients (block_receptance)", lambda o: bk.block_receptance(m, K, C, groups, iy, oy, real), None),
+        (
+            "closed-form coefficients (block_receptance)",
+            lambda o: bk.block_receptance(m, K, C, groups, iy, oy, real),
+            None,
+        ),
         ("check at the two probe frequencies", lambda o: plan.check(1e-9), None),
         (f"the closed form at {points} points", lambda o: plan(w), None),
         ("whole cold call (fresh System + receptance)", lambda o: receptance(new()(), w, "y_i", "y_o"), None),

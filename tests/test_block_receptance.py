@@ -100,7 +100,9 @@ def _exact(system, omega):
         exact = np.empty((omega.size, 2), dtype=complex)
         for f, w in enumerate(omega.tolist()):
             w = mpmath.mpf(w)
-            D = mpmath.matrix([[mpmath.mpf(K[r, c]) - w**2 * M[r, c] + 1j * w * C[r, c] for c in range(4)] for r in range(4)])
+            D = mpmath.matrix(
+                [[mpmath.mpf(K[r, c]) - w**2 * M[r, c] + 1j * w * C[r, c] for c in range(4)] for r in range(4)]
+            )
             x = mpmath.lu_solve(D, mpmath.matrix([0, 1, 0, 0]))
             exact[f] = [complex(x[1]), complex(x[3])]
     return exact

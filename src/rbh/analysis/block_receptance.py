@@ -94,7 +94,7 @@ def _solve_at(D, lo: int, li: int, w: float) -> complex:
     """Entry (lo, li) of D(i w)^-1 of a block, by the entry-wise inverse (the check's reference)."""
     x = w * w
     if len(D) == 1:
-        (mm, c, k), = D
+        ((mm, c, k),) = D
         d = complex(k - mm * x, c * w)
         return 1.0 / d if d else complex("inf")
     (m0, c00, k00), (_, c01, k01), (_, c10, k10), (m1, c11, k11) = D
