@@ -10,6 +10,7 @@ figure is the best CPU time (``time.process_time``) per call over the
 rounds; the ratio is the figure that carries over between machines.
 
     PYTHONPATH=src:bench python bench/frf_cold.py --before f62f44d [--rounds 6] [--calls 300]
+    PYTHONPATH=src:bench python bench/frf_cold.py --before f62f44d --model hysteretic   # a complex K
     PYTHONPATH=src:bench python bench/frf_cold.py --stages   # this tree's cold call, stage by stage
 """
 
@@ -56,8 +57,24 @@ def import_revision(revision: str, folder: Path):
     return importlib.import_module("rbh_before"), importlib.import_module("rbh_before.analysis.frf").receptance
 
 
-def cold_timer(package, frf, w):
+def hysteretic(system, eta: float = 0.12):
+    """The same model with a hysteretic support, k (1 + i eta), and no support dashpot (a complex K)."""
+    System = type(system)
+    support = system.link("support")
+    Coefficient2x2 = type(support.stiffness)
+    links = [
+        type(link)(link.name, link.a, link.b, link.stiffness.scaled(1 + 1j * eta), Coefficient2x2.zero())
+        if link.name == "support"
+        else link
+        for link in system.links
+    ]
+    return System(system.masses, links, system.fixed, system.static_load, system.info)
+
+
+def cold_timer(package, frf, w, model="paper"):
     system = package.load_machine("paper").system()
+    if model == "hysteretic":
+        system = hysteretic(system)
     System = type(system)
 
     def run(calls: int) -> float:
@@ -134,6 +151,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--before", help="git revision to compare with")
     parser.add_argument("--stages", action="store_true", help="time the stages of this tree's cold call instead")
+    parser.add_argument(
+        "--model", choices=("paper", "hysteretic"), default="paper", help="hysteretic: k_pu (1 + 0.12 i), no c_pu"
+    )
     parser.add_argument("--rounds", type=int, default=6)
     parser.add_argument("--calls", type=int, default=300)
     parser.add_argument("--points", type=int, default=2000)
@@ -148,7 +168,7 @@ def main(argv=None) -> int:
         runs = {}
         values = {}
         for name, pkg, frf in (("before", before_pkg, before_frf), ("after", rbh, receptance)):
-            runs[name], values[name] = cold_timer(pkg, frf, w)
+            runs[name], values[name] = cold_timer(pkg, frf, w, args.model)
             runs[name](50)  # imports, caches of the interpreter
         best = {name: float("inf") for name in runs}
         for _ in range(args.rounds):
@@ -156,7 +176,7 @@ def main(argv=None) -> int:
                 best[name] = min(best[name], run(args.calls))
     diff = float(np.max(np.abs(values["after"] - values["before"]) / np.abs(values["before"])))
     print(
-        f"cold FRF y_o / y_i, paper model, {args.points} points; numpy {np.__version__}; "
+        f"cold FRF y_o / y_i, {args.model} model, {args.points} points; numpy {np.__version__}; "
         f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; load average {os.getloadavg()[0]:.1f} on "
         f"{os.cpu_count()} cores; best CPU time of {args.rounds} alternating rounds of {args.calls} calls"
     )

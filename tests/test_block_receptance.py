@@ -169,19 +169,52 @@ def test_one_critically_damped_dof_which_the_modal_expansion_refuses():
     assert np.max(np.abs(H - ref) / np.abs(ref)) < TOL
 
 
-@pytest.mark.parametrize("case", ["x-y coupled bearing", "hysteretic"])
-def test_models_the_closed_form_does_not_take_use_the_modal_expansion(case):
-    if case == "x-y coupled bearing":
-        system = _chain(kb_xy=2.0e7)  # a non-symmetric cross stiffness: one group of all 4 DOFs
-        assert modal_expansion.constant_groups(system) == [[0, 1, 2, 3]]
+def test_a_model_x_and_y_do_not_decouple_uses_the_modal_expansion():
+    system = _chain(kb_xy=2.0e7)  # a non-symmetric cross stiffness: one group of all 4 DOFs
+    assert modal_expansion.constant_groups(system) == [[0, 1, 2, 3]]
+    H = receptance(system, OMEGA, DOFS, DOFS)
+    assert isinstance(_plan(system, DOFS, DOFS), modal_expansion.ModalExpansion)
+    assert _pointwise(H, _solve(system, OMEGA, DOFS, DOFS)) < TOL
+
+
+@pytest.mark.parametrize("case", ["hysteretic", "hysteretic and viscous", "one hysteretic DOF"])
+def test_complex_stiffness_in_complex_arithmetic(case):
+    if case == "one hysteretic DOF":
+        k, eta = 4.0e6, 0.2
+        link = Link("support", "i", None, Coefficient2x2.diagonal(k * (1 + 1j * eta)))
+        system = System({"i": 10.0}, [link])
+        dofs = ["x_i", "y_i"]
     else:
+        cb = 4926.0 if case == "hysteretic and viscous" else 0.0
         links = [
-            Link("bearing", "i", "o", Coefficient2x2.diagonal(1.0833e8 * (1 + 0.02j)), Coefficient2x2.diagonal(4926.0)),
+            Link("bearing", "i", "o", Coefficient2x2.diagonal(1.0833e8 * (1 + 0.02j)), Coefficient2x2.diagonal(cb)),
             Link("support", "o", None, Coefficient2x2.diagonal(5.444e7 * (1 + 0.12j))),
         ]
         system = System({"i": 140.0, "o": 115.0}, links)
+        dofs = DOFS
+    omega = np.concatenate([OMEGA, _near_resonances(system)]) if case != "one hysteretic DOF" else OMEGA
+    H = receptance(system, omega, dofs, dofs)
+    plan = _plan(system, dofs, dofs)
+    assert isinstance(plan, BlockReceptance) and all(plan._complex)
+    assert _pointwise(H, _solve(system, omega, dofs, dofs)) < TOL
+
+
+def test_a_complex_model_with_a_real_direction_takes_the_real_kernel():
+    # hysteretic in y only: the matrices are complex, the x block's coefficients are real
+    links = [
+        Link("bearing", "i", "o", Coefficient2x2.diagonal(1.0833e8), Coefficient2x2.diagonal(4926.0)),
+        Link(
+            "support",
+            "o",
+            None,
+            Coefficient2x2.diagonal(5.444e7, 5.444e7 * (1 + 0.12j)),
+            Coefficient2x2.diagonal(18990.0),
+        ),
+    ]
+    system = System({"i": 140.0, "o": 115.0}, links)
     H = receptance(system, OMEGA, DOFS, DOFS)
-    assert isinstance(_plan(system, DOFS, DOFS), modal_expansion.ModalExpansion)
+    plan = _plan(system, DOFS, DOFS)
+    assert plan._complex == [False, True]
     assert _pointwise(H, _solve(system, OMEGA, DOFS, DOFS)) < TOL
 
 

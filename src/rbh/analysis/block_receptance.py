@@ -1,7 +1,7 @@
-"""The receptance of a real block of one or two DOFs as a closed-form rational function of the frequency.
+"""The receptance of a block of one or two DOFs as a closed-form rational function of the frequency.
 
 A direction of the paper's model (x_i, x_o or y_i, y_o, eqs. 2-5) is a block
-of two DOFs with diagonal M and real, constant C and K.  Its receptance is
+of two DOFs with diagonal M and constant C and K.  Its receptance is
 exactly
 
 .. math::
@@ -17,14 +17,15 @@ of adj D a real polynomial of degree <= 2, so with x = omega^2
 
 a handful of real array operations and one complex division per entry: no
 poles, no residues, no eigen-decomposition, nothing to refuse for nearly
-repeated roots.  It is Cramer's rule for the 2x2 solve with the determinant
+repeated roots.  With a complex (hysteretic) K the coefficients are complex
+and the same expressions are evaluated in complex arithmetic.  It is Cramer's rule for the 2x2 solve with the determinant
 expanded in powers of omega, so its rounding is that of a direct solve of the
 block (relative error ~ eps times the condition of D(omega), as for
 ``numpy.linalg.solve``).  The coefficients are divided by the leading one (the
 product of the block's masses) so that p is monic.
 
 :class:`BlockReceptance` is the FRF plan of :mod:`rbh.analysis.receptance` for
-a real constant system whose requested DOFs lie in groups of one or two DOFs;
+a constant system whose requested DOFs lie in groups of one or two DOFs;
 it is checked there against the entry-wise 2x2 inverse at probe frequencies
 (:meth:`BlockReceptance.check`).  Where numba is used for
 the modal sum (large grids, ``RBH_COMPILED=1``), the plan hands the evaluation
@@ -33,6 +34,7 @@ to the self-checked modal expansion instead.
 
 from __future__ import annotations
 
+import cmath
 import math
 
 import numpy as np
@@ -86,8 +88,8 @@ def _closed_at(p, term, w: float) -> complex:
     p4, p3, p2, p1, p0 = p
     _, n2, n1, n0 = term
     x = w * w
-    P = complex((x - p2) * x + p0, w * (p1 - p3 * x)) if p4 else complex(p0 - x, w * p1)
-    return complex(n0 - n2 * x, w * n1) / P if P else complex("inf")
+    P = ((x - p2) * x + p0 if p4 else p0 - x) + 1j * w * (p1 - p3 * x)
+    return (n0 - n2 * x + 1j * w * n1) / P if P else complex("inf")
 
 
 def _solve_at(D, lo: int, li: int, w: float) -> complex:
@@ -95,11 +97,11 @@ def _solve_at(D, lo: int, li: int, w: float) -> complex:
     x = w * w
     if len(D) == 1:
         ((mm, c, k),) = D
-        d = complex(k - mm * x, c * w)
+        d = k - mm * x + 1j * c * w
         return 1.0 / d if d else complex("inf")
     (m0, c00, k00), (_, c01, k01), (_, c10, k10), (m1, c11, k11) = D
-    d00, d11 = complex(k00 - m0 * x, c00 * w), complex(k11 - m1 * x, c11 * w)
-    d01, d10 = complex(k01, c01 * w), complex(k10, c10 * w)
+    d00, d11 = k00 - m0 * x + 1j * c00 * w, k11 - m1 * x + 1j * c11 * w
+    d01, d10 = k01 + 1j * c01 * w, k10 + 1j * c10 * w
     det = d00 * d11 - d01 * d10
     if not det:
         return complex("inf")
@@ -109,7 +111,12 @@ def _solve_at(D, lo: int, li: int, w: float) -> complex:
 
 
 def _on_imaginary_axis(p) -> bool:
-    """Whether p(i omega) can vanish for a real omega (a pole on the imaginary axis: H unbounded there)."""
+    """Whether p(i omega) can vanish for a real omega (a pole on the imaginary axis: H unbounded there).
+
+    Complex coefficients are not analysed: True (the evaluation then only silences the warnings).
+    """
+    if any(isinstance(v, complex) for v in p):
+        return True
     p4, p3, p2, p1, p0 = p
     if p0 == 0 or (p3 == 0 and p1 == 0):
         return True  # a pole at 0, or no damping in the block
@@ -136,16 +143,15 @@ def block_receptance(m, K, C, groups, in_idx, out_idx, real: bool):
     in_idx, out_idx : sequence of int
         Input and output DOF indices.
     real : bool
-        Whether K and C are real.
+        Whether K and C are real (else each group's coefficients are made
+        real where their imaginary parts vanish).
 
     Returns
     -------
     BlockReceptance or None
-        None for complex coefficients, a requested group of more than two
-        DOFs, or a coefficient that is not finite.
+        None for a requested group of more than two DOFs, or a coefficient
+        that is not finite.
     """
-    if not real:
-        return None
     nin = len(in_idx)
     found, covered = [], 0
     for g in groups:
@@ -161,15 +167,31 @@ def block_receptance(m, K, C, groups, in_idx, out_idx, real: bool):
         if len(g) > 2:
             return None
         group = _group_terms(m, K, C, g, pairs)
-        if not all(map(math.isfinite, group[0])) or not all(math.isfinite(v) for t in group[1] for v in t[1:]):
+        if not real:
+            group = _real_where_possible(*group)
+            finite = cmath.isfinite
+        else:
+            finite = math.isfinite
+        if not all(map(finite, group[0])) or not all(finite(v) for t in group[1] for v in t[1:]):
             return None
         found.append(group)
         covered += len(pairs)
-    return BlockReceptance((len(out_idx), nin), found, in_idx, out_idx, covered, (m, K, C, groups))
+    return BlockReceptance((len(out_idx), nin), found, in_idx, out_idx, covered, (m, K, C, groups, real))
+
+
+def _real_where_possible(p, terms, D, locs):
+    """A group's coefficients as floats when none has an imaginary part (the real kernel then applies)."""
+    if any(v.imag for v in p if isinstance(v, complex)) or any(
+        v.imag for t in terms for v in t[1:] if isinstance(v, complex)
+    ):
+        return p, terms, D, locs
+    p = tuple(v.real if isinstance(v, complex) else v for v in p)
+    terms = [(t[0], *(v.real if isinstance(v, complex) else v for v in t[1:])) for t in terms]
+    return p, terms, D, locs
 
 
 class BlockReceptance:
-    """Receptance (m/N) of real 1- and 2-DOF groups, evaluated as p(i omega) and adj D(i omega) in closed form.
+    """Receptance (m/N) of 1- and 2-DOF groups, evaluated as p(i omega) and adj D(i omega) in closed form.
 
     Made by :func:`block_receptance`.  Calling it with ``omega`` (rad/s, 1-D)
     returns ndarray (nf, nout, nin) complex; entries whose input and output
@@ -182,6 +204,7 @@ class BlockReceptance:
     def __init__(self, shape, groups_terms, in_idx, out_idx, covered, source):
         self.shape = shape
         self._terms = [(p, terms) for p, terms, _, _ in groups_terms]
+        self._complex = [any(isinstance(v, complex) for v in p) for p, _ in self._terms]
         self._blocks_D = [(D, locs) for _, _, D, locs in groups_terms]
         # what the modal expansion is made from, where the compiled sum is used (no reference to the
         # system: a plan kept in its cache would make a cycle, and a fresh system would wait for the gc)
@@ -219,8 +242,8 @@ class BlockReceptance:
     def _compiled_expansion(self):
         """The self-checked modal expansion of the same DOFs (for the compiled sum), made once; None if refused."""
         if self._expansion is False:
-            m, K, C, groups = self._source
-            self._expansion = checked_expansion((m, K, C), groups, True, self._in, self._out)[0]
+            m, K, C, groups, real = self._source
+            self._expansion = checked_expansion((m, K, C), groups, real, self._in, self._out)[0]
         return self._expansion
 
     def __call__(self, omega) -> np.ndarray:
@@ -253,7 +276,10 @@ class BlockReceptance:
         x = w * w
         P = np.empty(nf, dtype=complex)
         N = np.empty(nf, dtype=complex)
-        for (p4, p3, p2, p1, p0), terms in self._terms:
+        for ((p4, p3, p2, p1, p0), terms), is_complex in zip(self._terms, self._complex):
+            if is_complex:
+                self._complex_group(w, x, P, N, (p4, p3, p2, p1, p0), terms, H)
+                continue
             re, im = P.real, P.imag
             if p4:  # p4 = 1 (monic)
                 np.subtract(x, p2, out=re)
@@ -273,6 +299,30 @@ class BlockReceptance:
                     N.real = n0
                 np.multiply(w, n1, out=N.imag)
                 np.divide(N, P, out=H[:, e])
+
+    @staticmethod
+    def _complex_group(w, x, P, N, p, terms, H):
+        """The same expressions with complex coefficients (a hysteretic K), in complex arithmetic."""
+        p4, p3, p2, p1, p0 = p
+        Q = np.empty_like(P)
+        if p4:
+            np.subtract(x, p2, out=P)
+            P *= x
+            P += p0
+            np.multiply(x, -1j * p3, out=Q)  # i omega (p1 - p3 x)
+            Q += 1j * p1
+            Q *= w
+            P += Q
+        else:
+            np.subtract(p0, x, out=P)
+            np.multiply(w, 1j * p1, out=Q)
+            P += Q
+        for e, n2, n1, n0 in terms:
+            np.multiply(x, -n2, out=N)
+            N += n0
+            np.multiply(w, 1j * n1, out=Q)
+            N += Q
+            np.divide(N, P, out=H[:, e])
 
 
 def checked_block_receptance(system, in_idx, out_idx, omega):

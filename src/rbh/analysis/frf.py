@@ -6,8 +6,8 @@ the linear eqs. 5 is exactly this: one complex solve per frequency).  It is
 evaluated by :func:`rbh.analysis.receptance.receptance`, which picks once per
 system, vectorised over frequency:
 
-* constant real coefficients whose requested DOFs lie in groups of one or
-  two DOFs (a direction of the paper model): adj D / det D in closed form
+* constant coefficients whose requested DOFs lie in groups of one or two
+  DOFs (a direction of the paper model): adj D / det D in closed form
   (:mod:`rbh.analysis.block_receptance`), checked at two frequencies;
 * other constant coefficients (viscous or constant hysteretic): the modal expansion
   of the state-space form, H_kj(omega) = sum_r R_kjr / (i omega - lambda_r)

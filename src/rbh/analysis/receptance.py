@@ -2,8 +2,8 @@
 
 * undamped (C = 0, K real symmetric): the real modal sum of
   :mod:`rbh.analysis.undamped` (unbounded exactly at a resonance);
-* constant real coefficients, the requested DOFs in groups of one or two
-  DOFs (a direction of the paper model): the closed-form rational function
+* constant coefficients, the requested DOFs in groups of one or two DOFs
+  (a direction of the paper model): the closed-form rational function
   of :mod:`rbh.analysis.block_receptance`, checked at probe frequencies;
 * other constant coefficients: the self-checked modal expansion of
   :mod:`rbh.analysis.modal_expansion` (poles and residues per coupled
