@@ -9,7 +9,7 @@ system, vectorised over frequency:
 * constant coefficients whose requested DOFs lie in groups of one or two
   DOFs (a direction of the paper model): adj D / det D in closed form
   (:mod:`rbh.analysis.block_receptance`), checked at two frequencies;
-* other constant coefficients (viscous or constant hysteretic): the modal expansion
+* other constant coefficients (groups of more DOFs, e.g. x and y coupled): the modal expansion
   of the state-space form, H_kj(omega) = sum_r R_kjr / (i omega - lambda_r)
   (:mod:`rbh.analysis.modal_expansion`), self-checked against a direct solve
   at three frequencies, with a fall-back to the direct solve;

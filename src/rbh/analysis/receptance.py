@@ -5,7 +5,8 @@
 * constant coefficients, the requested DOFs in groups of one or two DOFs
   (a direction of the paper model): the closed-form rational function
   of :mod:`rbh.analysis.block_receptance`, checked at probe frequencies;
-* other constant coefficients: the self-checked modal expansion of
+* other constant coefficients (or a closed form that fails its check): the
+  self-checked modal expansion of
   :mod:`rbh.analysis.modal_expansion` (poles and residues per coupled
   group of DOFs: in closed form for a real group of one or two DOFs, else
   from one eigen-decomposition);
