@@ -66,7 +66,7 @@ def _plan_and_evaluate(system: System, in_idx, out_idx, omega):
     if is_undamped(system):
         found = _Undamped(system, in_idx, out_idx)
     elif system.is_constant:
-        # the checks' probe frequencies are evaluated together with these
+        # the closed form where it applies, else the modal expansion (its probes evaluated with these frequencies)
         found, H = checked_block_receptance(system, in_idx, out_idx, omega)
         if found is None:
             found, H = cached_expansion(system, in_idx, out_idx, omega)
