@@ -2,7 +2,11 @@
 
 * undamped (C = 0, K real symmetric): the real modal sum of
   :mod:`rbh.analysis.undamped` (unbounded exactly at a resonance);
-* constant coefficients: the self-checked modal expansion of
+* constant coefficients, the requested DOFs in groups of one or two DOFs
+  (a direction of the paper model): the closed-form rational function
+  of :mod:`rbh.analysis.block_receptance`, checked at probe frequencies;
+* other constant coefficients (or a closed form that fails its check): the
+  self-checked modal expansion of
   :mod:`rbh.analysis.modal_expansion` (poles and residues per coupled
   group of DOFs: in closed form for a real group of one or two DOFs, else
   from one eigen-decomposition);
@@ -19,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..system import System
+from .block_receptance import checked_block_receptance
 from .direct_frf import direct
 from .modal_expansion import cached_expansion
 from .undamped import is_undamped, undamped_receptance
@@ -61,9 +66,11 @@ def _plan_and_evaluate(system: System, in_idx, out_idx, omega):
     if is_undamped(system):
         found = _Undamped(system, in_idx, out_idx)
     elif system.is_constant:
-        # the self-check's probe frequencies are evaluated together with these
-        found, H = cached_expansion(system, in_idx, out_idx, omega)
-        found = found or _Direct(system, in_idx, out_idx)
+        # the closed form where it applies, else the modal expansion (its probes evaluated with these frequencies)
+        found, H = checked_block_receptance(system, in_idx, out_idx, omega)
+        if found is None:
+            found, H = cached_expansion(system, in_idx, out_idx, omega)
+            found = found or _Direct(system, in_idx, out_idx)
     else:
         found = _Direct(system, in_idx, out_idx)
     system.cache[key] = found
@@ -86,7 +93,9 @@ def receptance(system: System, omega, inputs, outputs) -> np.ndarray:
     inputs, outputs : str or sequence of str
         DOF names.
     """
-    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    omega = np.asarray(omega, dtype=float)
+    if not omega.ndim:
+        omega = omega.reshape(1)
     key = ("frf-plan-names", _as_tuple(inputs), _as_tuple(outputs))
     found = system.cache.get(key)
     if found is not None:
