@@ -253,16 +253,54 @@ def test_long_grids_in_blocks_equal_one_block(monkeypatch):
     assert np.max(np.abs(H - H1)) <= 1e-14 * np.max(np.abs(H1))
 
 
-def test_where_the_compiled_sum_is_used_the_modal_expansion_takes_the_grid(monkeypatch):
+@pytest.mark.parametrize(
+    "case", ["one pair", "several entries, near the resonances", "one-DOF group (rigid support)", "undamped"]
+)
+def test_where_compiled_kernels_are_used_the_closed_form_runs_compiled(monkeypatch, case):
+    """RBH_COMPILED=1: the same closed form as one compiled loop (no modal expansion made), = the solve."""
     pytest.importorskip("numba")
     monkeypatch.setenv("RBH_COMPILED", "1")
-    system = _chain()
+    inputs, outputs = ["y_i"], ["y_o"]
+    omega = OMEGA
+    if case == "one-DOF group (rigid support)":
+        system = System(
+            {"i": 140.0},
+            [Link("bearing", "i", None, Coefficient2x2.diagonal(1.0833e8, 9e7), Coefficient2x2.diagonal(4926.0))],
+        )
+        inputs, outputs = ["x_i", "y_i"], ["y_i", "x_i"]
+    elif case == "undamped":
+        system = _chain(cb=0.0, cs=0.0)
+        omega = OMEGA[1:-1:7]  # away from the undamped resonances (it is unbounded there)
+    else:
+        system = _chain(cb_y=800.0)
+        if case != "one pair":
+            inputs, outputs = ["y_i", "x_o"], ["y_o", "x_o", "y_i"]
+            omega = np.concatenate([OMEGA, _near_resonances(system)])
+    H = receptance(system, omega, inputs, outputs)
+    plan = _plan(system, inputs, outputs)
+    if case != "undamped":
+        assert isinstance(plan, BlockReceptance)
+        assert plan._expansion is False  # no modal expansion was made for the compiled path
+    assert _pointwise(H, _solve(system, omega, inputs, outputs)) < (1e-11 if case != "one pair" else TOL)
+    monkeypatch.setenv("RBH_COMPILED", "0")
+    fresh = System(system.masses, system.links, system.fixed, system.static_load, system.info)
+    assert _pointwise(H, receptance(fresh, omega, inputs, outputs)) < 1e-13
+
+
+def test_where_compiled_kernels_are_used_a_complex_block_takes_the_compiled_modal_sum(monkeypatch):
+    pytest.importorskip("numba")
+    monkeypatch.setenv("RBH_COMPILED", "1")
+    system = System(
+        {"i": 140.0, "o": 115.0},
+        [
+            Link("bearing", "i", "o", Coefficient2x2.diagonal(1.0833e8), Coefficient2x2.diagonal(4926.0)),
+            Link("support", "o", None, Coefficient2x2.diagonal(5.444e7 * (1 + 0.1j))),
+        ],
+    )
     H = receptance(system, OMEGA, "y_i", "y_o")
     plan = _plan(system, ["y_i"], ["y_o"])
-    assert isinstance(plan, BlockReceptance)
-    assert isinstance(plan._expansion, modal_expansion.ModalExpansion)  # made for the compiled sum
-    monkeypatch.setenv("RBH_COMPILED", "0")
-    assert _pointwise(H, receptance(_chain(), OMEGA, "y_i", "y_o")) < TOL
+    if isinstance(plan, BlockReceptance):
+        assert isinstance(plan._expansion, modal_expansion.ModalExpansion)  # made for the compiled sum
     assert _pointwise(H, _solve(system, OMEGA, ["y_i"], ["y_o"])) < TOL
 
 

@@ -249,12 +249,17 @@ class BlockReceptance:
     def __call__(self, omega) -> np.ndarray:
         omega = np.asarray(omega, dtype=float)
         nf = omega.size
-        if self._terms and compiled.kernels(nf * self.rows) is not None:
-            # the compiled modal sum is faster on such a grid (it was asked for, or the grid is large)
+        fast = compiled.kernels(nf * self.rows) if self._terms else None
+        if fast is not None and any(self._complex):
+            # the compiled modal sum (complex coefficients: the compiled closed form is real)
             expansion = self._compiled_expansion()
             if expansion is not None:
                 return expansion(omega)
+            fast = None
         H = (np.empty if self._all else np.zeros)((nf, self.shape[0] * self.shape[1]), dtype=complex)
+        if fast is not None:  # the same closed form as one compiled loop (it was asked for, or the grid is large)
+            self._compiled_blocks(fast, np.ascontiguousarray(omega), H)
+            return H.reshape(nf, *self.shape)
         if self._terms:
             if self._unbounded:
                 with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -262,6 +267,16 @@ class BlockReceptance:
             else:
                 self._blocks(omega, H)
         return H.reshape(nf, *self.shape)
+
+    def _compiled_blocks(self, fast, w, H):
+        """The real groups by :func:`rbh.analysis._numba_kernels.block_grid` (num / det, highest power first)."""
+        one = np.empty((1, w.size), dtype=complex)
+        for (p4, p3, p2, p1, p0), terms in self._terms:
+            # s^4 + p3 s^3 + p2 s^2 + p1 s + p0 for two DOFs, s^2 + p1 s + p0 for one
+            det = np.array([[1.0, p3, p2, p1, p0]] if p4 else [[0.0, 0.0, 1.0, p1, p0]])
+            for e, n2, n1, n0 in terms:
+                fast.block_grid(np.array([[float(n2), float(n1), float(n0)]]), det, w, one)
+                H[:, e] = one[0]
 
     def _blocks(self, omega, H):
         nf, block = omega.size, self.BLOCK
