@@ -146,6 +146,29 @@ class Coefficient2x2:
             raise ValueError(f"coefficient function returned shape {out.shape}, expected ({omega.size}, 2, 2)")
         return out
 
+    def diagonal_values(self, omega):
+        """(v_xx, v_yy) at ``omega`` (rad/s, 1-D float array), or None when an off-diagonal entry is non-zero.
+
+        Each value is a number when the coefficient is constant, else an (nf,) complex array (v_yy may be
+        the same array as v_xx: an isotropic value is evaluated once).  A coefficient function that knows
+        it is diagonal (it has a ``diagonal(omega) -> (v_xx, v_yy)`` method) gives only those two entries;
+        any other is evaluated in full and its off-diagonal entries checked.
+        """
+        if self._constant is not None:
+            c = self._constant
+            if c[0, 1] != 0 or c[1, 0] != 0:
+                return None
+            return c[0, 0].item(), c[1, 1].item()
+        diagonal = getattr(self._function, "diagonal", None)
+        if diagonal is not None:
+            found = diagonal(omega)
+            if found is not None:
+                return found
+        v = self(omega)
+        if np.any(v[:, 0, 1]) or np.any(v[:, 1, 0]):
+            return None
+        return np.ascontiguousarray(v[:, 0, 0], dtype=complex), np.ascontiguousarray(v[:, 1, 1], dtype=complex)
+
     def __add__(self, other: "Coefficient2x2") -> "Coefficient2x2":
         desc = " + ".join(d for d in (self.description, other.description) if d)
         if self.is_constant and other.is_constant:
@@ -171,6 +194,32 @@ class _Table:
             )
         return out.reshape(omega.size, 2, 2)
 
+    def diagonal(self, omega):
+        """(v_xx, v_yy) when the table has no off-diagonal values (else None): two entries interpolated, not four."""
+        kind = self.__dict__.get("_diagonal_kind")
+        if kind is None:  # derived once from the immutable table: "coupled", "isotropic" or "diagonal"
+            flat = self.flat
+            kind = "coupled" if np.any(flat[:, 1]) or np.any(flat[:, 2]) else "diagonal"
+            if kind == "diagonal" and np.array_equal(flat[:, 0], flat[:, 3]):
+                kind = "isotropic"
+            self._diagonal_kind = kind
+        if kind == "coupled":
+            return None
+        omega = np.asarray(omega, dtype=float)
+        out = []
+        for j in (0,) if kind == "isotropic" else (0, 3):
+            v = np.empty(omega.size, dtype=complex)
+            v.real = np.interp(omega, self.omega_t, self.flat[:, j].real)
+            v.imag = np.interp(omega, self.omega_t, self.flat[:, j].imag)
+            out.append(v)
+        return out[0], out[-1]
+
+    def __getstate__(self):
+        # the diagonal kind is derived: pickles and saved states stay the same whether or not it was found
+        state = dict(self.__dict__)
+        state.pop("_diagonal_kind", None)
+        return state
+
 
 class _Sum:
     """a(omega) + b(omega) of two coefficients."""
@@ -181,6 +230,17 @@ class _Sum:
     def __call__(self, omega):
         return self.a(omega) + self.b(omega)
 
+    def diagonal(self, omega):
+        """(v_xx, v_yy) of the sum when both parts are diagonal (else None)."""
+        a, b = self.a.diagonal_values(omega), self.b.diagonal_values(omega)
+        if a is None or b is None:
+            return None
+        x = np.asarray(a[0] + b[0], dtype=complex)
+        y = x if a[1] is a[0] and b[1] is b[0] else np.asarray(a[1] + b[1], dtype=complex)
+        return np.broadcast_to(x, omega.shape).copy() if x.ndim == 0 else x, (
+            np.broadcast_to(y, omega.shape).copy() if y.ndim == 0 else y
+        )
+
 
 class _Scaled:
     """factor * coef(omega)."""
@@ -190,6 +250,17 @@ class _Scaled:
 
     def __call__(self, omega):
         return self.coef(omega) * self.factor
+
+    def diagonal(self, omega):
+        """(v_xx, v_yy) times the factor when the coefficient is diagonal (else None)."""
+        found = self.coef.diagonal_values(omega)
+        if found is None:
+            return None
+        x = np.asarray(found[0] * self.factor, dtype=complex)
+        y = x if found[1] is found[0] else np.asarray(found[1] * self.factor, dtype=complex)
+        return np.broadcast_to(x, omega.shape).copy() if x.ndim == 0 else x, (
+            np.broadcast_to(y, omega.shape).copy() if y.ndim == 0 else y
+        )
 
 
 class _EntryScaled:

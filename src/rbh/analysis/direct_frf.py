@@ -90,20 +90,25 @@ def _inverse_2x2(E: dict, wanted=((0, 0), (0, 1), (1, 0), (1, 1))) -> dict:
     dr, di = det.real, det.imag
     abs2 = dr * dr
     abs2 += di * di
-    inv = np.empty(det.shape, dtype=complex)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    singular = abs2.size and not abs2.min() > 0  # |det|^2 >= 0: one reduction finds a zero (or NaN)
+    inv = det  # det is a temporary of its own: 1/det overwrites it
+    if singular:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            np.divide(dr, abs2, out=inv.real)
+            np.divide(di, abs2, out=inv.imag)
+        zero = abs2 == 0
+    else:
         np.divide(dr, abs2, out=inv.real)
         np.divide(di, abs2, out=inv.imag)
     np.negative(inv.imag, out=inv.imag)
     num = {(0, 0): d, (1, 1): a, (0, 1): b, (1, 0): c}
     out = {}
-    singular = abs2 == 0
     for key in wanted:
         h = num[key] * inv
         if key[0] != key[1]:
             np.negative(h, out=h)
-        if singular.any():
-            h[singular] = np.inf  # an undamped resonance on the grid: unbounded, never NaN
+        if singular and zero.any():
+            h[zero] = np.inf  # an undamped resonance on the grid: unbounded, never NaN
         out[key] = h
     return out
 
@@ -111,11 +116,16 @@ def _inverse_2x2(E: dict, wanted=((0, 0), (0, 1), (1, 0), (1, 1))) -> dict:
 def _xy_nodes(system: System):
     """Free nodes and their positions when the DOFs are (x, y) per free node in order (else None); cached."""
     key = "frf-xy-nodes"
-    if key not in system.cache:
-        free = [node for node in system.nodes if node not in system.fixed]
-        ok = 2 * len(free) == system.n and system.dofs == tuple(d for node in free for d in dof_names(node))
-        system.cache[key] = {node: p for p, node in enumerate(free)} if ok else None
-    return system.cache[key]
+    cache = system.cache
+    if key not in cache:
+        fixed = system.fixed
+        free = [node for node in system.masses if node not in fixed]
+        if type(system).dofs is System.dofs:
+            ok = True  # System.dofs is (x_<node>, y_<node>) per free node in order, by its definition
+        else:
+            ok = 2 * len(free) == system.n and system.dofs == tuple(d for node in free for d in dof_names(node))
+        cache[key] = {node: p for p, node in enumerate(free)} if ok else None
+    return cache[key]
 
 
 def direction_entries(system: System, omega: np.ndarray, evaluate: bool = True):
@@ -123,10 +133,16 @@ def direction_entries(system: System, omega: np.ndarray, evaluate: bool = True):
 
     Also, per direction, the link values z = k + i omega c (a number or an
     (nf,) array) of the links to the foundation, by link (for the
-    transmissibility), keyed by ``id(link)``.  Cached on the system for the
-    most recent grid of :data:`CACHE_POINTS` points, evaluated in blocks of
-    :data:`BLOCK` frequencies; ``evaluate=False`` returns only a cached
-    grid's values (None when this grid is not the one kept).
+    transmissibility), keyed by ``id(link)``.  Returned as ``entries`` with
+    ``entries[0][axis]`` the entries of D and ``entries[1][axis]`` the
+    foundation links' values of direction ``axis`` (0: x, 1: y).  The link
+    values are evaluated once per frequency (both directions of an
+    isotropic layer from one law evaluation); a direction's entries are
+    assembled when first asked for, so that a pair in one direction does
+    not assemble the other.  Cached on the system for the most recent grid
+    of :data:`CACHE_POINTS` points, evaluated in blocks of :data:`BLOCK`
+    frequencies; ``evaluate=False`` returns only a cached grid's values
+    (None when this grid is not the one kept).
     """
     omega = np.asarray(omega, dtype=float)
     lo, hi = CACHE_POINTS
@@ -150,9 +166,12 @@ def _entries_in_blocks(system: System, omega: np.ndarray):
     nf = omega.size
     if nf <= BLOCK:
         return _entries(system, omega)
+    pos = _xy_nodes(system)
+    if pos is None:
+        return None
     parts = []
     for a in range(0, nf, BLOCK):
-        part = _entries(system, omega[a : a + BLOCK])
+        part = _link_values(system, omega[a : a + BLOCK], pos)
         if part is None:
             return None
         parts.append(part)
@@ -160,80 +179,164 @@ def _entries_in_blocks(system: System, omega: np.ndarray):
     def join(values):
         return values[0] if np.ndim(values[0]) == 0 else np.concatenate(values)
 
-    axes = [{key: join([p[0][axis][key] for p in parts]) for key in parts[0][0][axis]} for axis in (0, 1)]
-    ground = [{key: join([p[1][axis][key] for p in parts]) for key in parts[0][1][axis]} for axis in (0, 1)]
-    return axes, ground
+    joined = []
+    for j, (link, a, b, _) in enumerate(parts[0]):
+        zx = join([p[j][3][0] for p in parts])
+        shared = all(p[j][3][1] is p[j][3][0] for p in parts)
+        zy = zx if shared else join([p[j][3][1] for p in parts])
+        joined.append((link, a, b, (zx, zy)))
+    return _Entries(system, omega, pos, joined)
 
 
 def _entries(system: System, omega: np.ndarray):
     pos = _xy_nodes(system)
     if pos is None:
         return None
-    nf = omega.size
-    w2 = omega * omega
-    links = []
+    values = _link_values(system, omega, pos)
+    return None if values is None else _Entries(system, omega, pos, values)
+
+
+def _link_values(system: System, omega: np.ndarray, pos):
+    """[(link, node a, node b, (z_x, z_y))] of every link, z = k + i omega c; None when a link couples x and y.
+
+    Each coefficient is evaluated once over the frequencies (its diagonal
+    only, :meth:`~rbh.system.Coefficient2x2.diagonal_values`); a direction's
+    value is the other's object when they are equal (an isotropic layer, a
+    bearing with k_x = k_y), so that it is worked on once.
+    """
+    out = []
     for link in system.links:
-        values = []
-        for coef in (link.stiffness, link.damping):
-            if coef.is_constant:
-                v = coef.constant
-                if v[0, 1] != 0 or v[1, 0] != 0:
-                    return None  # a cross term couples x and y
-                values.append(v)
-            else:
-                v = coef(omega)
-                if np.any(v[:, 0, 1]) or np.any(v[:, 1, 0]):
-                    return None
-                values.append(v)
-        links.append((link, pos.get(link.a), pos.get(link.b), values[0], values[1]))
-    axes, ground = [], []
-    for axis in (0, 1):
+        k = link.stiffness.diagonal_values(omega)
+        if k is None:
+            return None  # a cross term couples x and y
+        c = link.damping.diagonal_values(omega)
+        if c is None:
+            return None
+        zx = _z(k[0], c[0], omega)
+        if _same(k[0], k[1]) and _same(c[0], c[1]):
+            zy = zx
+        else:
+            zy = _z(k[1], c[1], omega)
+        out.append((link, pos.get(link.a), pos.get(link.b), (zx, zy)))
+    return out
+
+
+def _same(u, v) -> bool:
+    """u and v are the same array, or equal numbers."""
+    if u is v:
+        return True
+    return not isinstance(u, np.ndarray) and not isinstance(v, np.ndarray) and u == v
+
+
+def _z(k, c, omega):
+    """k + i omega c of one direction: complex (nf,) array, or a number when constant and undamped.
+
+    ``k`` and ``c`` are numbers or (nf,) arrays; an array ``k`` is never written to (it may be returned).
+    """
+    if not isinstance(c, np.ndarray):
+        cc = complex(c)
+        if cc == 0:
+            return k
+        z = np.empty(omega.size, dtype=complex)
+        if cc.imag == 0:
+            np.multiply(omega, cc.real, out=z.imag)
+            if not isinstance(k, np.ndarray):
+                # a constant k: its real part written, its imaginary part added (no complex pass)
+                kc = complex(k)
+                z.real = kc.real
+                if kc.imag != 0:
+                    z.imag += kc.imag
+                return z
+            z.real = 0.0
+        else:
+            z[...] = 1j * cc * omega
+    else:
+        z = 1j * omega * c
+    z += k
+    return z
+
+
+class _Entries:
+    """The entries of D per direction over one grid, assembled from the link values on first use.
+
+    ``entries[0][axis]``: {(p, q): (nf,) complex} of direction ``axis``;
+    ``entries[1][axis]``: {id(link): z} of its links to the foundation.
+    """
+
+    __slots__ = ("_system", "_omega", "_pos", "_values", "_done")
+
+    def __init__(self, system, omega, pos, values):
+        self._system, self._omega, self._pos, self._values = system, omega, pos, values
+        self._done = [None, None]
+
+    def axis(self, axis: int):
+        """(entries of D, foundation link values) of direction ``axis``, assembled once."""
+        found = self._done[axis]
+        if found is None:
+            found = self._done[axis] = self._assemble(axis)
+        return found
+
+    def _assemble(self, axis):
+        omega, nf = self._omega, self._omega.size
         Z, G = {}, {}
 
         def add(key, z):
             Z[key] = Z[key] + z if key in Z else z
 
-        for link, a, b, k, c in links:
-            z = _z(k, c, omega, axis, nf)
+        for link, a, b, zs in self._values:
+            z = zs[axis]
             if a is not None:
                 add((a, a), z)
             if b is not None:
                 add((b, b), z)
             if a is not None and b is not None:
-                add((a, b), -z)
-                add((b, a), -z)
+                m = -z  # one array for both entries: the entries are only read
+                add((a, b), m)
+                add((b, a), m)
             if (a is None) != (b is None):
                 G[id(link)] = z  # the system keeps its links alive: ids are stable
-        for node, p in pos.items():
-            add((p, p), -w2 * system.masses[node])
+        w2 = omega * omega
+        masses = self._system.masses
+        for node, p in self._pos.items():
+            # z - w^2 m (a new array: a link's values are never written to)
+            Z[(p, p)] = Z[(p, p)] - w2 * masses[node] if (p, p) in Z else -w2 * masses[node]
         for key, z in Z.items():  # every entry a contiguous (nf,) complex array
-            if np.ndim(z) == 0:
+            if not isinstance(z, np.ndarray):
                 Z[key] = np.full(nf, z, dtype=complex)
-        axes.append(Z)
-        ground.append(G)
-    return axes, ground
+            elif z.dtype.kind != "c":
+                Z[key] = z.astype(complex)
+        return Z, G
+
+    def __getitem__(self, i):
+        if i not in (0, 1):
+            raise IndexError(i)
+        return _Side(self, i)
+
+    def __len__(self):
+        return 2
+
+    def __iter__(self):
+        return iter((_Side(self, 0), _Side(self, 1)))
 
 
-def _z(k, c, omega, axis, nf):
-    """k + i omega c of one direction: complex (nf,) array, or a number when constant and undamped."""
-    if k.ndim == 2:
-        kz = complex(k[axis, axis])
-    else:
-        kz = np.ascontiguousarray(k[:, axis, axis])
-    if c.ndim == 2:
-        cc = complex(c[axis, axis])
-        if cc == 0:
-            return kz
-        z = np.empty(nf, dtype=complex)
-        if cc.imag == 0:
-            np.multiply(omega, cc.real, out=z.imag)
-            z.real = 0.0
-        else:
-            z[...] = 1j * cc * omega
-    else:
-        z = 1j * omega * c[:, axis, axis]
-    z += kz
-    return z
+class _Side:
+    """``entries[0]`` (D's entries) or ``entries[1]`` (foundation link values), indexed by direction."""
+
+    __slots__ = ("_entries", "_i")
+
+    def __init__(self, entries, i):
+        self._entries, self._i = entries, i
+
+    def __getitem__(self, axis):
+        if axis not in (0, 1):
+            raise IndexError(axis)
+        return self._entries.axis(axis)[self._i]
+
+    def __len__(self):
+        return 2
+
+    def __iter__(self):
+        return iter((self[0], self[1]))
 
 
 def _direct_xy(system: System, omega: np.ndarray, in_idx, out_idx) -> "np.ndarray | None":
@@ -248,30 +351,39 @@ def _direct_xy(system: System, omega: np.ndarray, in_idx, out_idx) -> "np.ndarra
             ent = _entries(system, omega[a : a + BLOCK])
             if ent is None:
                 return None
-            _solve(ent[0], len(pos), in_idx, out_idx, X[a : a + BLOCK])
+            _solve(ent, len(pos), in_idx, out_idx, X[a : a + BLOCK], slice(None))
         return X
     ent = direction_entries(system, omega)
     if ent is None:
         return None
+    if nf <= BLOCK:
+        _solve(ent, len(pos), in_idx, out_idx, X, slice(None))
+        return X
     for a in range(0, nf, BLOCK):
-        _solve(
-            [{k: v[a : a + BLOCK] for k, v in Z.items()} for Z in ent[0]], len(pos), in_idx, out_idx, X[a : a + BLOCK]
-        )
+        _solve(ent, len(pos), in_idx, out_idx, X[a : a + BLOCK], slice(a, a + BLOCK))
     return X
 
 
-def _solve(axes, nn, in_idx, out_idx, X):
-    """Fill X (nf, nout, nin) from the per-direction entries of D."""
-    for axis, Z in enumerate(axes):
+def _solve(ent: _Entries, nn, in_idx, out_idx, X, part: slice):
+    """Fill X (nf, nout, nin) from the per-direction entries of D (their frequencies ``part``).
+
+    Only the directions of the asked DOFs are assembled, and for two free
+    nodes only the asked entries of the closed-form inverse are formed.
+    """
+    for axis in (0, 1):
         cols = [c for c, j in enumerate(in_idx) if j % 2 == axis]
         rows = [r for r, j in enumerate(out_idx) if j % 2 == axis]
         if not cols or not rows:
             continue
+        Z = ent.axis(axis)[0]
+        if part != slice(None):
+            Z = {k: v[part] for k, v in Z.items()}
         nf = X.shape[0]
-        zero = np.zeros(nf, dtype=complex)
         if nn == 2:
-            wanted = sorted({(out_idx[r] // 2, in_idx[col] // 2) for r in rows for col in cols})
-            inv = _inverse_2x2({key: Z.get(key, zero) for key in ((0, 0), (0, 1), (1, 0), (1, 1))}, wanted)
+            wanted = {(out_idx[r] // 2, in_idx[col] // 2) for r in rows for col in cols}
+            E = {key: Z[key] if key in Z else np.zeros(nf, dtype=complex) for key in ((0, 0), (0, 1), (1, 0), (1, 1))}
+            # one formula whatever else is asked: an entry has the same bits alone or with others
+            inv = _inverse_2x2(E, sorted(wanted))
             for r in rows:
                 for col in cols:
                     X[:, r, col] = inv[(out_idx[r] // 2, in_idx[col] // 2)]
@@ -282,3 +394,4 @@ def _solve(axes, nn, in_idx, out_idx, X):
             X[:, np.array(rows)[:, None], np.array(cols)[None, :]] = dense_direct(
                 Dn, [in_idx[col] // 2 for col in cols], [out_idx[r] // 2 for r in rows]
             )
+

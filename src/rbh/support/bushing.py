@@ -205,6 +205,11 @@ class Bushing(Layer):
         k = self.radial_stiffness(moduli)
         return np.stack([k, k], axis=-1)
 
+    def diagonal_stiffness(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        # radial: the same in x and y, the law evaluated once
+        k = np.asarray(self.radial_stiffness(self.material.moduli(np.atleast_1d(np.asarray(omega, float)))), complex)
+        return k, k
+
     def geometry(self) -> dict:
         m0 = self.material.moduli(0.0)
         ef = end_factor(m0.G, m0.bulk_compliance, self.inner_radius, self.thickness, self.length)[0].real

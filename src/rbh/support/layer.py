@@ -80,6 +80,10 @@ class _LayerStiffness:
         out[:, 0, 0], out[:, 1, 1] = k[:, 0], k[:, 1]
         return out
 
+    def diagonal(self, omega):
+        """(k*_x, k*_y), each (nf,) complex: the law evaluated once per frequency, no 2x2 arrays."""
+        return self.layer.diagonal_stiffness(omega)
+
 
 class Layer:
     """Mixin of the layer supports (each a frozen dataclass).
@@ -138,6 +142,15 @@ class Layer:
         """Complex stiffness (k*_x, k*_y) in N/m at ``omega`` (rad/s): ndarray (nf, 2)."""
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         return self.stiffness_from_moduli(self.material.moduli(omega))
+
+    def diagonal_stiffness(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        """(k*_x, k*_y) in N/m at ``omega`` (rad/s), each a contiguous (nf,) complex array.
+
+        The values of :meth:`directional_stiffness`; a layer whose stiffness is the same in x and y
+        overrides it to evaluate its law once and return the same array twice.
+        """
+        k = self.directional_stiffness(omega)
+        return np.ascontiguousarray(k[:, 0], dtype=complex), np.ascontiguousarray(k[:, 1], dtype=complex)
 
     def _k0(self) -> np.ndarray:
         """(k*_x, k*_y) at 0 Hz, computed once per layer (read-only).

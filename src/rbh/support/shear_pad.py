@@ -151,6 +151,11 @@ class ShearPad(Layer):
         k = moduli.G * (self.area / self.thickness)
         return np.stack([k, k], axis=-1)
 
+    def diagonal_stiffness(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        # simple shear: the same in x and y, the law evaluated once
+        k = self.material.moduli(np.atleast_1d(np.asarray(omega, float))).G * (self.area / self.thickness)
+        return k, k
+
     def geometry(self) -> dict:
         return {"law": "k_pu = G A / t (eq. 6)", "thickness_m": self.thickness, "area_m2": self.area}
 
