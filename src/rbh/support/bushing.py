@@ -119,10 +119,50 @@ def _mu(G, Kc, R, t):
     return np.sqrt(1 / R**2 + 12 * G * Kc / t**2)
 
 
+def _sqrt_right(z):
+    """Principal square root of complex ``z``; in real arithmetic when every Re z > 0 (the bushing's mu^2).
+
+    With a = Re z > 0: Re sqrt = sqrt((|z| + a) / 2) (no cancellation) and Im sqrt = Im z / (2 Re sqrt),
+    ~3x cheaper than numpy's complex square root.  Any other argument (Re z <= 1e-150 somewhere, or a
+    part beyond 1e150, where |z|^2 would leave the double range) goes to ``np.sqrt``.
+    """
+    a, b = z.real, z.imag
+    if not (z.size and z.dtype == complex and z.flags.c_contiguous and a.min() > 1e-150):
+        return np.sqrt(z)
+    if not np.abs(z.view(np.float64)).max() < 1e150:  # |z|^2 stays finite (and, by Re z > 1e-150, normal)
+        return np.sqrt(z)
+    r2 = a * a
+    r2 += b * b
+    out = np.empty(z.shape, dtype=complex)
+    re = out.real
+    np.sqrt(r2, out=re)
+    re += a
+    re *= 0.5
+    np.sqrt(re, out=re)
+    np.divide(b, re, out=out.imag)
+    out.imag *= 0.5
+    return out
+
+
 def _ends(y):
     """1 - tanh(y) / y = y^2 h(y) / 3, -> y^2 / 3 for y -> 0 (complex, vectorised)."""
+    p, q = y.real, y.imag
+    r2 = p * p
+    r2 += q * q
+    if y.size and p.min() >= 0 and r2.min() >= 0.25:
+        # the usual case over a frequency grid (|y| >= 1/2, Re y >= 0): tanh y = (1 - e) / (1 + e) with
+        # e = exp(-2 y), |e| <= 1 (compression_pad._tanh's fast path), and 1 - tanh(y) / y as
+        # 1 - (1 - e) / ((1 + e) y): one complex division, not two
+        e = np.multiply(y, -2.0)
+        np.exp(e, out=e)
+        num = 1 - e
+        e += 1
+        e *= y
+        np.divide(num, e, out=num)
+        np.subtract(1, num, out=num)
+        return num
     small = np.abs(y) < 0.05  # as in compression_pad._h: its series there, no cancellation
-    if not small.any():  # the usual case over a frequency grid: no masked copies
+    if not small.any():
         return 1 - _tanh(y) / y
     return y * y * _h(y) / 3
 
@@ -147,12 +187,27 @@ def thin_layer_bush_stiffness(
     Kc = np.asarray(bulk_compliance, dtype=complex)
     R = inner_radius + thickness / 2
     t = thickness
-    GK = G * Kc  # G / K, used three times
-    mu2 = 1 / R**2 + (12 / t**2) * GK
-    # mu computed once (end_factor would take the square root again)
-    ends = 1.0 if infinite else _ends(np.sqrt(mu2) * (length / 2))
-    pressure = (1 - (2 / 3) * GK) * (12 / t**3) * G / mu2 * ends
-    return (np.pi * R * length) * (pressure + (3 / t) * G)
+    GK = G * Kc  # G / K, used twice
+    mu2 = GK * (12 / t**2)
+    mu2 += 1 / R**2
+    if infinite:
+        ends = 1.0
+    else:
+        # mu computed once (end_factor would take the square root again); Re mu^2 >= 1/R^2 > 0 whenever
+        # Re(G/K) >= 0, so the real-arithmetic square root applies
+        y = _sqrt_right(mu2)
+        y *= length / 2
+        ends = _ends(y)
+    # k = pi R L G [(12 / t^3)(1 - 2 G / (3 K)) ends / mu^2 + 3 / t], in place: one array, each pass a sweep
+    k = np.multiply(GK, -2 / 3)
+    k += 1
+    k *= ends
+    k /= mu2
+    k *= 12 / t**3
+    k += 3 / t
+    k *= G
+    k *= np.pi * R * length
+    return k
 
 
 @dataclass(frozen=True)

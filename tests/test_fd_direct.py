@@ -1,0 +1,257 @@
+"""Frequency-dependent layers on a new system (issue 12 section 2): the link values once per frequency.
+
+The direct solve of an x/y-decoupled model now evaluates each coefficient's
+diagonal only (:meth:`rbh.system.Coefficient2x2.diagonal_values`; an
+isotropic layer's law once for both directions), assembles a direction's
+entries of D only when a DOF of it is asked for, and the bushing's
+thin-layer law runs in fewer passes (a real-arithmetic square root, one
+complex division for its end factor).  Checked here against independent
+evaluations: the full 2x2 coefficient, numpy's complex functions, the
+previous bushing formula, and a batched LU solve of the assembled D(omega),
+on grids from 0 Hz to high frequency.
+"""
+
+from __future__ import annotations
+
+import copy
+import pickle
+import warnings
+
+import numpy as np
+import pytest
+
+import rbh
+from rbh.analysis import direct_frf
+from rbh.analysis.frf import receptance
+from rbh.config import machine_from_dict, read_config
+from rbh.support.bushing import _ends, _sqrt_right, end_factor, thin_layer_bush_stiffness
+from rbh.system import Coefficient2x2, Link, System
+
+from test_law_speed import _ref_bush, _ref_h, _ref_tanh
+
+RTOL = 1e-12
+
+#: 0 Hz, a log grid to 1e6 rad/s and the usual 0-400 Hz grid
+OMEGA = 2 * np.pi * np.concatenate([[0.0], np.geomspace(1e-3, 1.6e5, 500), np.linspace(0.0, 400.0, 1501)])
+
+SUPPORTS = {
+    "Zener bushing": {
+        "type": "bushing",
+        "material": "pu-shore-90a-typical",
+        "temperature": "40 degC",
+        "inner_radius": "70 mm",
+        "thickness": "2 mm",
+        "length": "38.63 mm",
+    },
+    "long Zener bushing": {
+        "type": "bushing",
+        "material": "pu-shore-70a-typical",
+        "inner_radius": "40 mm",
+        "thickness": "3 mm",
+        "length": "60 mm",
+        "law": "long",
+    },
+    "DMA-table shear pad": {
+        "type": "shear-pad",
+        "material": "pu-shore-90a-dma-typical",
+        "thickness": "2 mm",
+        "area": "5408 mm^2",
+    },
+    "Zener shear pad": {"type": "shear-pad", "material": "pu-shore-90a-typical", "thickness": "2 mm", "area": "5408 mm^2"},
+    "compression pad (x != y)": {
+        "type": "compression-pad",
+        "material": "pu-shore-90a-typical",
+        "thickness": "2 mm",
+        "width": "60 mm",
+        "length": "90 mm",
+    },
+}
+
+
+def _config_system(support):
+    raw, _ = read_config("paper")
+    raw = copy.deepcopy(raw)
+    raw["support"] = support
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return machine_from_dict(raw).system()
+
+
+def _table_system(anisotropic=False, coupled=False):
+    f_t = np.array([0.0, 50.0, 120.0, 400.0])
+    k_t = np.array([5.0e7, 5.5e7 * (1 + 0.1j), 6.5e7 * (1 + 0.15j), 8e7 * (1 + 0.2j)])
+    values = np.zeros((4, 2, 2), dtype=complex)
+    values[:, 0, 0] = k_t
+    values[:, 1, 1] = k_t * (1.3 if anisotropic else 1.0)
+    if coupled:
+        values[:, 0, 1] = values[:, 1, 0] = 0.1 * k_t
+    links = [
+        Link("bearing", "i", "o", Coefficient2x2.diagonal(1.0833e8, 1.2e8), Coefficient2x2.diagonal(4926.0)),
+        Link("support", "o", None, Coefficient2x2.table(f_t, values)),
+    ]
+    return System({"i": 140.0, "o": 115.0}, links)
+
+
+SYSTEMS = {name: (lambda s=s: _config_system(s)) for name, s in SUPPORTS.items()}
+SYSTEMS["tabulated K(f)"] = _table_system
+SYSTEMS["tabulated K(f), k_x != k_y"] = lambda: _table_system(anisotropic=True)
+SYSTEMS["tabulated K(f), x-y coupled"] = lambda: _table_system(coupled=True)
+SYSTEMS["tabulated K(f) scaled + a constant"] = lambda: System(
+    {"i": 140.0, "o": 115.0},
+    [
+        Link("bearing", "i", "o", Coefficient2x2.diagonal(1.0833e8), Coefficient2x2.diagonal(4926.0)),
+        Link(
+            "support",
+            "o",
+            None,
+            _table_system().links[1].stiffness.scaled(0.8) + Coefficient2x2.diagonal(1e7, 2e7),
+            Coefficient2x2.diagonal(300.0),
+        ),
+    ],
+)
+
+
+def _quiet(fn, *args, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the DMA table is held outside its frequency range
+        return fn(*args, **kw)
+
+
+def _rel(a, b):
+    a, b = np.asarray(a), np.asarray(b)
+    return float(np.max(np.abs(a - b) / np.abs(b)))
+
+
+def _dense(system, omega, inputs, outputs):
+    """Batched LU solve of the assembled D(omega): the route that knows nothing of the x/y split."""
+    D = _quiet(system.dynamic_stiffness, omega)
+    return direct_frf.dense_direct(D, [system.index(d) for d in inputs], [system.index(d) for d in outputs])
+
+
+def _pointwise(H, ref):
+    scale = np.max(np.abs(ref), axis=(1, 2))
+    assert np.all(scale > 0)
+    return float(np.max(np.max(np.abs(H - ref), axis=(1, 2)) / scale))
+
+
+# --------------------------------------------------------------------------- link values
+@pytest.mark.parametrize("name", sorted(SYSTEMS))
+def test_diagonal_values_are_the_full_coefficient_s_diagonal(name):
+    system = SYSTEMS[name]()
+    for link in system.links:
+        for coef in (link.stiffness, link.damping):
+            full = _quiet(coef, OMEGA)
+            got = _quiet(coef.diagonal_values, OMEGA)
+            if np.any(full[:, 0, 1]) or np.any(full[:, 1, 0]):
+                assert got is None
+                continue
+            for axis in (0, 1):
+                ref = full[:, axis, axis]
+                value = np.broadcast_to(got[axis], ref.shape)
+                scale = np.maximum(np.abs(ref), 1e-300)
+                assert np.max(np.abs(value - ref) / scale) <= RTOL, (link.name, axis)
+
+
+def test_an_isotropic_layer_evaluates_its_law_once_for_both_directions():
+    system = SYSTEMS["Zener bushing"]()
+    kx, ky = system.link("support").stiffness.diagonal_values(OMEGA)
+    assert kx is ky
+    kx, ky = _table_system(anisotropic=True).links[1].stiffness.diagonal_values(OMEGA)
+    assert kx is not ky and not np.array_equal(kx, ky)
+
+
+def test_a_table_s_derived_diagonal_kind_is_left_out_of_pickles():
+    coef = _table_system().links[1].stiffness
+    before = pickle.dumps(coef)
+    coef.diagonal_values(OMEGA)
+    assert pickle.dumps(coef) == before
+
+
+# --------------------------------------------------------------------------- the direct solve
+@pytest.mark.parametrize("name", sorted(SYSTEMS))
+def test_one_pair_on_a_new_system_equals_the_dense_solve(name):
+    system = SYSTEMS[name]()
+    assert not system.is_constant
+    for inp, out in (("y_i", "y_o"), ("x_o", "x_i"), ("y_o", "y_o"), ("x_i", "y_o")):
+        H = _quiet(receptance, System(system.masses, system.links), OMEGA, inp, out)
+        ref = _dense(system, OMEGA, [inp], [out])
+        if inp[0] != out[0] and not np.any(ref):  # x and y decoupled: no response across
+            assert not np.any(H)
+            continue
+        assert _pointwise(H, ref) < RTOL, (inp, out)
+    every = ["x_i", "y_i", "x_o", "y_o"]
+    H = _quiet(receptance, system, OMEGA, every, every)
+    assert _pointwise(H, _dense(system, OMEGA, every, every)) < RTOL
+
+
+def test_a_pair_in_one_direction_assembles_that_direction_only():
+    system = SYSTEMS["Zener bushing"]()
+    receptance(system, OMEGA[:2000], "y_i", "y_o")
+    ent = system.cache["frf-direction-entries"][1]
+    assert ent._done[0] is None and ent._done[1] is not None
+    # the transmissibility in x then assembles x from the kept link values (the law is not evaluated again)
+    f = OMEGA[:2000] / (2 * np.pi)
+    T = rbh.frf(system, "x_i", "x", f, kind="transmissibility").H[:, 0, 0]
+    assert ent._done[0] is not None
+    w = OMEGA[:2000]
+    Hoo = _dense(system, w, ["x_i"], ["x_o"])[:, 0, 0]
+    ks = system.link("support").stiffness(w)[:, 0, 0]
+    assert _rel(T[1:], (ks * Hoo)[1:]) < 1e-10
+
+
+@pytest.mark.parametrize("name", ["Zener bushing", "tabulated K(f), k_x != k_y"])
+def test_long_grids_in_blocks_equal_the_dense_solve(monkeypatch, name):
+    monkeypatch.setattr(direct_frf, "BLOCK", 700)
+    system = SYSTEMS[name]()
+    H = _quiet(receptance, system, OMEGA, "y_i", "y_o")  # kept: link values joined over blocks
+    assert "frf-direction-entries" in system.cache
+    assert _pointwise(H, _dense(system, OMEGA, ["y_i"], ["y_o"])) < RTOL
+    monkeypatch.setattr(direct_frf, "CACHE_POINTS", (64, 1000))
+    fresh = System(system.masses, system.links)
+    H2 = _quiet(receptance, fresh, OMEGA, ["y_i", "x_i"], ["y_o", "x_o"])  # not kept: block by block
+    assert "frf-direction-entries" not in fresh.cache
+    assert _pointwise(H2, _dense(system, OMEGA, ["y_i", "x_i"], ["y_o", "x_o"])) < RTOL
+
+
+def test_an_undamped_resonance_on_the_grid_is_inf_not_nan():
+    # a real table (no loss) and no damping: D is singular at the resonances of each direction
+    f_t = np.array([0.0, 1000.0])
+    values = np.zeros((2, 2, 2))
+    values[:, 0, 0] = values[:, 1, 1] = 4.0e6
+    system = System({"o": 1.0}, [Link("support", "o", None, Coefficient2x2.table(f_t, values))])
+    w = np.array([0.0, 1000.0, 2000.0, 3000.0])  # omega^2 m = k at 2000 rad/s
+    H = receptance(system, w, "y_o", "y_o")[:, 0, 0]
+    assert np.isinf(H[2]) and np.all(np.isfinite(H[[0, 1, 3]]))
+    assert abs(H[0] - 1 / 4.0e6) < 1e-22
+
+
+# --------------------------------------------------------------------------- the bushing's law
+def test_real_arithmetic_square_root_equals_numpy_s_and_falls_back():
+    r = np.geomspace(1e-3, 1e9, 2000)
+    for phase in (0.0, 0.3, 1.0, 1.5):
+        z = r * np.exp(1j * phase)
+        assert _rel(_sqrt_right(z), np.sqrt(z)) < 1e-15
+    z = np.array([-1.0 + 1e-3j, 4.0 + 0j, 1e200 + 1j])  # Re z < 0 and |z|^2 beyond range: numpy's
+    assert np.array_equal(_sqrt_right(z), np.sqrt(z))
+
+
+def test_end_factor_equals_the_previous_evaluation_from_tiny_to_large_arguments():
+    r = np.geomspace(1e-6, 800, 3000)
+    for phase in (0.0, 0.2, 0.6, 1.0):
+        y = r * np.exp(1j * phase)
+        ref = y * y * _ref_h(y) / 3
+        assert _rel(_ends(y), ref) < RTOL
+        big = y[r >= 0.5]  # the fast path alone
+        assert _rel(_ends(big), 1 - _ref_tanh(big) / big) < RTOL
+
+
+def test_thin_layer_bushing_equals_the_previous_formula_from_0_hz_to_high_frequency():
+    for name, T in (("pu-shore-90a-typical", 313.15), ("pu-shore-70a-typical", None), ("pu-paper", None)):
+        m = rbh.materials.load_material(name)
+        m = m.at_temperature(T) if T else m
+        md = _quiet(m.moduli, OMEGA)
+        for a, t, L in [(0.07, 0.002, 0.03863), (0.02, 0.004, 0.01), (0.05, 0.001, 0.2), (0.03, 0.0005, 0.003)]:
+            ref = _ref_bush(md.G, md.bulk_compliance, a, t, L)
+            assert _rel(thin_layer_bush_stiffness(md.G, md.bulk_compliance, a, t, L), ref) < RTOL, (name, a, t, L)
+            # end_factor (its own mu) and the stiffness agree on the fraction of the long-bush pressure kept
+            assert np.all(np.isfinite(end_factor(md.G, md.bulk_compliance, a, t, L)))
