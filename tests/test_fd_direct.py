@@ -255,3 +255,63 @@ def test_thin_layer_bushing_equals_the_previous_formula_from_0_hz_to_high_freque
             assert _rel(thin_layer_bush_stiffness(md.G, md.bulk_compliance, a, t, L), ref) < RTOL, (name, a, t, L)
             # end_factor (its own mu) and the stiffness agree on the fraction of the long-bush pressure kept
             assert np.all(np.isfinite(end_factor(md.G, md.bulk_compliance, a, t, L)))
+
+
+# --------------------------------------------------------------------------- the compiled law kernel
+ZENER_NU = {"law": "fractional-zener", "E_0": "40 MPa", "E_inf": "2 GPa", "tau": "1e-9 s", "alpha": 0.3, "nu": 0.49}
+
+COMPILED = {
+    "Zener bushing (bulk modulus, WLF shift)": SUPPORTS["Zener bushing"],
+    "Zener bushing (nu)": {**SUPPORTS["Zener bushing"], "material": ZENER_NU, "temperature": None},
+    "Zener bushing (nu = 0.5)": {
+        **SUPPORTS["Zener bushing"],
+        "material": {**ZENER_NU, "nu": 0.5, "alpha": 1.0},
+        "temperature": None,
+        "length": "150 mm",  # incompressible: mu = 1/R, and |mu L / 2| >= 1/2 needs L >= R
+    },
+    "Zener shear pad (bulk modulus)": SUPPORTS["Zener shear pad"],
+    "Zener shear pad (nu)": {**SUPPORTS["Zener shear pad"], "material": ZENER_NU},
+}
+
+
+def _both_paths(monkeypatch, system, omega, inputs, outputs):
+    """(numpy, compiled) receptances, each on a new System of the same links."""
+    out = []
+    for mode in ("0", "1"):
+        monkeypatch.setenv("RBH_COMPILED", mode)
+        out.append(_quiet(receptance, System(system.masses, system.links), omega, inputs, outputs))
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(COMPILED))
+def test_the_compiled_law_kernel_equals_the_numpy_path_and_the_dense_solve(monkeypatch, name):
+    pytest.importorskip("numba")
+    from rbh.analysis import compiled
+
+    support = {k: v for k, v in COMPILED[name].items() if v is not None}
+    system = _config_system(support)
+    monkeypatch.setenv("RBH_COMPILED", "1")
+    assert compiled.law_kernels(0) is not None, compiled.load_error()
+    every = ["x_i", "y_i", "x_o", "y_o"]
+    ref, got = _both_paths(monkeypatch, system, OMEGA, every, every)
+    assert not np.array_equal(got, ref)  # the compiled kernel ran (round-off differs from the numpy passes)
+    assert _pointwise(got, ref) < RTOL
+    assert _pointwise(got, _dense(system, OMEGA, every, every)) < RTOL
+    ref, got = _both_paths(monkeypatch, system, OMEGA, "y_i", "y_o")
+    assert _pointwise(got, ref) < RTOL
+
+
+def test_the_compiled_kernel_leaves_arguments_outside_its_formulas_to_numpy(monkeypatch):
+    pytest.importorskip("numba")
+    # a bushing so short and soft that |mu L / 2| < 1/2 at low frequency: the end factor's series (numpy)
+    support = {**SUPPORTS["Zener bushing"], "length": "1 mm", "thickness": "0.5 mm"}
+    system = _config_system(support)
+    ref, got = _both_paths(monkeypatch, system, OMEGA, "y_i", "y_o")
+    assert np.array_equal(got, ref)
+
+
+def test_the_compiled_kernel_is_not_used_for_a_one_design_command_by_default(monkeypatch):
+    monkeypatch.delenv("RBH_COMPILED", raising=False)
+    from rbh.analysis import compiled
+
+    assert compiled.law_kernels(direct_frf.COMPILED_WORK * 200_000) is None

@@ -37,7 +37,7 @@ import warnings
 
 from ..errors import NumericalWarning
 
-__all__ = ["THRESHOLD", "available", "kernels", "load_error"]
+__all__ = ["THRESHOLD", "available", "kernels", "law_kernels", "load_error"]
 
 #: Work (points x pole rows x designs) from which importing numba pays for itself in a process that has
 #: not imported it yet: ~2 s of import and cache loading on the loaded 2-core machine against a saving of
@@ -92,4 +92,29 @@ def kernels(work: float):
         )
         return None
     _STATE["module"] = found
+    return found
+
+
+def law_kernels(work: float):
+    """The compiled kernel of a layer's law with the 2x2 solve (:mod:`rbh.analysis._numba_laws`), or None.
+
+    The same rule as :func:`kernels` (``RBH_COMPILED``, :data:`THRESHOLD`; a
+    failure to compile or cache warns once and gives the numpy path).
+    """
+    if kernels(work) is None:
+        return None
+    found = _STATE.get("laws")
+    if found is not None:
+        return found
+    try:
+        from . import _numba_laws as found
+    except Exception as exc:  # noqa: BLE001 - any failure to compile or cache: say so, use numpy
+        _STATE["error"] = f"{type(exc).__name__}: {exc}"
+        warnings.warn(
+            f"the compiled (numba) law kernel could not be loaded ({_STATE['error']}); using the numpy path",
+            NumericalWarning,
+            stacklevel=2,
+        )
+        return None
+    _STATE["laws"] = found
     return found

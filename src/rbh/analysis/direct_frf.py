@@ -19,17 +19,27 @@ memory stays bounded and the temporaries stay in cache.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..system import System, coupled_groups, dof_names
+from . import compiled
 
-__all__ = ["BLOCK", "CACHE_POINTS", "direct", "direction_entries"]
+__all__ = ["BLOCK", "CACHE_POINTS", "COMPILED_WORK", "direct", "direction_entries"]
 
 #: Grids with this many points (inclusive range) keep their link values on the system.
 CACHE_POINTS = (64, 262_144)
 
 #: Frequencies per block of an uncached grid.
 BLOCK = 16_384
+
+#: Work per frequency of the compiled law + 2x2 solve, in the units of :data:`rbh.analysis.compiled.THRESHOLD`
+#: (a one-pair FRF of the paper model counts 8 per point; the law and the solve are several times that).
+COMPILED_WORK = 8
+
+#: Frequencies per block of the compiled law kernels (their scratch arrays stay in cache).
+COMPILED_BLOCK = 4096
 
 
 def direct(system: System, omega: np.ndarray, in_idx, out_idx) -> np.ndarray:
@@ -345,6 +355,10 @@ def _direct_xy(system: System, omega: np.ndarray, in_idx, out_idx) -> "np.ndarra
     if pos is None:
         return None
     nf = omega.size
+    if len(pos) == 2 and compiled.law_kernels(COMPILED_WORK * nf) is not None:
+        X = _compiled_pair(system, omega, pos, in_idx, out_idx)
+        if X is not None:
+            return X
     X = np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
     if nf > CACHE_POINTS[1]:
         for a in range(0, nf, BLOCK):
@@ -395,3 +409,98 @@ def _solve(ent: _Entries, nn, in_idx, out_idx, X, part: slice):
                 Dn, [in_idx[col] // 2 for col in cols], [out_idx[r] // 2 for r in rows]
             )
 
+
+
+def _compiled_pair(system: System, omega: np.ndarray, pos, in_idx, out_idx) -> "np.ndarray | None":
+    """The direct solve by the compiled law kernel (:mod:`rbh.analysis._numba_laws`), or None where it does
+    not apply: two free nodes, constant diagonal links but one, a shear pad or thin-layer bushing of a
+    fractional Zener material without damping coefficient."""
+    from ..material_laws import FractionalZener
+    from ..support.bushing import Bushing
+    from ..support.layer import _LayerStiffness
+    from ..support.shear_pad import ShearPad
+
+    law_link, constants = None, []
+    for link in system.links:
+        if link.is_constant:
+            k, c = link.stiffness.constant, link.damping.constant
+            if k[0, 1] != 0 or k[1, 0] != 0 or c[0, 1] != 0 or c[1, 0] != 0:
+                return None
+            constants.append((link, k, c))
+            continue
+        fn = link.stiffness._function
+        if law_link is not None or not link.damping.is_constant or np.any(link.damping.constant):
+            return None
+        if not isinstance(fn, _LayerStiffness):
+            return None
+        layer = fn.layer
+        if type(layer) is ShearPad:
+            geometry, geo = 0, [layer.area / layer.thickness]
+        elif type(layer) is Bushing and layer.law == "thin-layer":
+            geometry, geo = 1, [layer.inner_radius + layer.thickness / 2, layer.thickness, layer.length]
+        else:
+            return None
+        m = layer.material
+        if type(m) is not FractionalZener:
+            return None
+        law_link = (link, geometry, np.array(geo, dtype=float), m)
+    if law_link is None:
+        return None
+    link, geometry, geo, m = law_link
+    kernel = compiled.law_kernels(COMPILED_WORK * omega.size)
+    nf = omega.size
+    w = np.ascontiguousarray(omega, dtype=float)
+    keys = ((0, 0), (0, 1), (1, 0), (1, 1))
+    plans = []
+    for axis in (0, 1):
+        cols = [c for c, j in enumerate(in_idx) if j % 2 == axis]
+        rows = [r for r, j in enumerate(out_idx) if j % 2 == axis]
+        if not cols or not rows:
+            continue
+        kappa, gamma = np.zeros(4, dtype=complex), np.zeros(4, dtype=complex)
+        mu, sign = np.zeros(4), np.zeros(4)
+        for lk, k, c in constants:
+            kz, cz = complex(k[axis, axis]), complex(c[axis, axis])
+            for e, sg in _touched(pos.get(lk.a), pos.get(lk.b), keys):
+                kappa[e] += sg * kz
+                gamma[e] += sg * cz
+        for e, sg in _touched(pos.get(link.a), pos.get(link.b), keys):
+            sign[e] += sg
+        for node, p in pos.items():
+            mu[keys.index((p, p))] = system.masses[node]
+        pairs = [(r, col, keys.index((out_idx[r] // 2, in_idx[col] // 2))) for r in rows for col in cols]
+        wanted = np.array(sorted({e for _, _, e in pairs}), dtype=np.int64)
+        plans.append((kappa, gamma, mu, sign, wanted, pairs))
+    X = np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
+    # r = (omega tau)^alpha by numpy's vectorised log and exp (as FractionalZener._modulus), the rest compiled
+    r = np.abs(w)
+    r *= m.tau * 10.0 ** m.log10_shift()
+    if m.alpha != 1:
+        with np.errstate(divide="ignore"):  # ln 0 = -inf gives r = 0 at rest
+            np.log(r, out=r)
+        r *= m.alpha
+        np.exp(r, out=r)
+    law = np.array([m.E_0, m.E_inf, math.cos(0.5 * math.pi * m.alpha), math.sin(0.5 * math.pi * m.alpha)])
+    elastic, nu_or_k = (0, float(m.nu)) if m.nu is not None else (1, float(m.bulk_modulus))
+    nb = min(nf, COMPILED_BLOCK)
+    G, GK, mu2, y, m2y = (np.empty(nb, dtype=complex) for _ in range(5))
+    outs = [np.empty((nb, plan[4].size), dtype=complex) for plan in plans]
+    for a in range(0, nf, nb):
+        n = min(nb, nf - a)
+        if not kernel.moduli_mu(r[a : a + n], law, elastic, nu_or_k, geometry, geo, G, GK, mu2, y, m2y):
+            return None  # an argument outside the compiled formulas: the numpy path
+        e = np.exp(m2y[:n]) if geometry == 1 else m2y[:n]
+        for (kappa, gamma, mu, sign, wanted, pairs), out in zip(plans, outs):
+            kernel.layer_pair(
+                w[a : a + n], geometry, geo, G[:n], GK[:n], mu2[:n], y[:n], e, kappa, gamma, mu, sign, wanted, out
+            )
+            for rr, col, ej in pairs:
+                X[a : a + n, rr, col] = out[:n, int(np.searchsorted(wanted, ej))]
+    return X
+
+
+def _touched(a, b, keys):
+    """(entry, sign) of D that a link between nodes a and b (None: the foundation) enters."""
+    for p, q, sg in ((a, a, 1.0), (b, b, 1.0), (a, b, -1.0), (b, a, -1.0)):
+        if p is not None and q is not None:
+            yield keys.index((p, q)), sg

@@ -1,0 +1,186 @@
+"""numba kernels of a frequency-dependent layer's law and the 2x2 solve (issue 12 section 2).
+
+Imported only through :func:`rbh.analysis.compiled.law_kernels`.  A scalar
+loop that calls ``log``, ``exp`` and the complex exponential per point is no
+faster than numpy here (numpy's transcendental functions are vectorised,
+numba's scalar calls are not: measured 160-200 ns per point for the bushing,
+as slow as the numpy passes).  So the transcendental functions stay numpy's
+whole-array calls, and the arithmetic between them, which numpy does in
+some forty passes over memory, is fused into two compiled loops:
+
+* :func:`moduli_mu` — from r = (omega tau)^alpha (numpy's log and exp): the
+  fractional Zener modulus of :meth:`rbh.material_laws.FractionalZener._modulus`
+  (E* = E_inf - (E_inf - E_0)(1 + r e^{i pi alpha / 2}) / |1 + x|^2), G* and 1/K* of
+  :meth:`rbh.material_laws.Material.moduli` (nu or a real bulk modulus), and
+  for the thin-layer bushing mu^2 = 1/R^2 + 12 G/(K t^2) and y = mu L / 2
+  (a real-arithmetic square root, Re mu^2 > 0) with -2 y for numpy's
+  complex exponential;
+* :func:`layer_pair` — from e = exp(-2 y): the bushing's end factor
+  1 - (1 - e)/((1 + e) y) and thin-layer stiffness
+  (:func:`rbh.support.bushing.thin_layer_bush_stiffness`) or the shear
+  pad's G* A / t, then D's entries of one direction for two free nodes
+  (each a constant part kappa + i omega gamma - omega^2 mu plus the layer's
+  value times a sign) and the asked entries of its inverse by the closed
+  form of :func:`rbh.analysis.direct_frf._inverse_2x2` (conj(det) / |det|^2, inf where det = 0).
+
+The formulas are the numpy path's, so the two agree to round-off
+(tests/test_fd_direct.py, 1e-12).  :func:`moduli_mu` reports arguments
+outside the fast formulas (|y| < 1/2, where (1 - e)/(1 + e) loses digits,
+or Re mu^2 <= 0), and the caller then takes the numpy path.  Signatures are
+explicit (compiled or loaded from numba's cache at import);
+``error_model="numpy"``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, types
+
+_OPTS = dict(cache=True, nogil=True, error_model="numpy")
+
+#: geometry codes
+SHEAR_PAD, THIN_LAYER_BUSHING = 0, 1
+
+_f8 = types.float64[::1]
+_c16 = types.complex128[::1]
+
+
+@njit(types.complex128(types.complex128, types.complex128), **_OPTS)
+def _div(x, y):
+    """x / y as x conj(y) / |y|^2 (numba's complex division branches; the arguments here are far from overflow)."""
+    yr, yi = y.real, y.imag
+    inv = 1.0 / (yr * yr + yi * yi)
+    return complex((x.real * yr + x.imag * yi) * inv, (x.imag * yr - x.real * yi) * inv)
+
+
+@njit(
+    types.boolean(
+        _f8,  # r = (omega tau)^alpha
+        _f8,  # law: E_0, E_inf, cos(pi alpha / 2), sin(pi alpha / 2)
+        types.int64,  # elastic: 0 nu, 1 bulk modulus
+        types.float64,  # nu or K
+        types.int64,  # geometry
+        _f8,  # geometry: shear pad (A / t,); bushing (R, t, L)
+        _c16,  # out: G*
+        _c16,  # out: G* / K* (bushing) or the pad's k* (shear pad)
+        _c16,  # out: mu^2 (bushing)
+        _c16,  # out: y = mu L / 2 (bushing)
+        _c16,  # out: -2 y (bushing)
+    ),
+    **_OPTS,
+)
+def moduli_mu(r, law, elastic, nu_or_k, geometry, geo, G_out, GK_out, mu2_out, y_out, m2y_out):
+    """E*, G*, G*/K* (or the shear pad's k*), mu^2 and y per point; False when an argument leaves the fast formulas."""
+    E_0, E_inf, c, s = law[0], law[1], law[2], law[3]
+    dE = E_inf - E_0
+    ok = True
+    for k in range(r.size):
+        rk = r[k]
+        scale = (rk + 2 * c) * rk + 1
+        scale = dE / scale
+        Er = E_inf - (rk * c + 1) * scale
+        Ei = rk * s * scale
+        if elastic == 0:
+            f = 0.5 / (1.0 + nu_or_k)
+            Gr, Gi = Er * f, Ei * f
+            if nu_or_k == 0.5:
+                Kr, Ki = 0.0, 0.0
+            else:
+                # 3 (1 - 2 nu) / E* in real arithmetic
+                q = 3.0 * (1.0 - 2.0 * nu_or_k) / (Er * Er + Ei * Ei)
+                Kr, Ki = Er * q, -Ei * q
+        else:
+            # G* = 3 K E* / (9 K - E*)
+            nr, ni = 3.0 * nu_or_k * Er, 3.0 * nu_or_k * Ei
+            dr, di = 9.0 * nu_or_k - Er, -Ei
+            inv = 1.0 / (dr * dr + di * di)
+            Gr = (nr * dr + ni * di) * inv
+            Gi = (ni * dr - nr * di) * inv
+            Kr, Ki = 1.0 / nu_or_k, 0.0
+        G_out[k] = complex(Gr, Gi)
+        if geometry == SHEAR_PAD:
+            GK_out[k] = complex(Gr * geo[0], Gi * geo[0])
+            continue
+        R, t, L = geo[0], geo[1], geo[2]
+        gkr = Gr * Kr - Gi * Ki
+        gki = Gr * Ki + Gi * Kr
+        GK_out[k] = complex(gkr, gki)
+        ar = gkr * (12 / t**2) + 1 / R**2
+        ai = gki * (12 / t**2)
+        mu2_out[k] = complex(ar, ai)
+        # principal square root, Re > 0: Re = sqrt((|a| + Re a) / 2), Im = Im a / (2 Re) (NaN when Re a <= 0:
+        # reported through ok, without a branch here so that the loop vectorises)
+        sr = math.sqrt(0.5 * (math.sqrt(ar * ar + ai * ai) + ar))
+        si = 0.5 * (ai / sr)
+        yr, yi = sr * (L / 2), si * (L / 2)
+        ok &= (ar > 0) & (yr * yr + yi * yi >= 0.25)
+        y_out[k] = complex(yr, yi)
+        m2y_out[k] = complex(-2.0 * yr, -2.0 * yi)
+    return ok
+
+
+@njit(
+    types.void(
+        _f8,  # w (rad/s)
+        types.int64,  # geometry
+        _f8,  # geometry (as for moduli_mu)
+        _c16,  # G*
+        _c16,  # G*/K* (bushing) or k* (shear pad)
+        _c16,  # mu^2
+        _c16,  # y
+        _c16,  # e = exp(-2 y)
+        _c16,  # kappa of D00, D01, D10, D11
+        _c16,  # gamma (times i omega)
+        _f8,  # mu (times -omega^2)
+        _f8,  # sign of the layer's value in each entry
+        types.int64[::1],  # wanted entries: 0 (0,0), 1 (0,1), 2 (1,0), 3 (1,1)
+        types.complex128[:, :],  # out (nf, nwanted)
+    ),
+    **_OPTS,
+)
+def layer_pair(w, geometry, geo, G, GK, mu2, y, e, kappa, gamma, mu, sign, wanted, out):
+    """The layer's stiffness and the asked entries of D(omega)^-1 of one direction, per point.
+
+    Loops without branches inside (LLVM vectorises them); a zero determinant is mended afterwards.
+    """
+    n = w.size
+    z = np.empty(n, dtype=np.complex128)
+    if geometry == SHEAR_PAD:
+        z[:] = GK[:n]
+    else:
+        R, t, L = geo[0], geo[1], geo[2]
+        for k in range(n):
+            ek, yk = e[k], y[k]
+            # 1 - (1 - e) / ((1 + e) y)
+            ends = 1 - _div(1 - ek, (1 + ek) * yk)
+            z[k] = ((_div((GK[k] * (-2 / 3) + 1) * ends, mu2[k]) * (12 / t**3) + 3 / t) * G[k]) * (math.pi * R * L)
+    invr = np.empty(n)
+    invi = np.empty(n)
+    zero = np.empty(n, dtype=np.bool_)
+    singular = False
+    for k in range(n):
+        wk = w[k]
+        iw = complex(0.0, wk)
+        w2 = wk * wk
+        zk = z[k]
+        a = kappa[0] + iw * gamma[0] - w2 * mu[0] + sign[0] * zk
+        b = kappa[1] + iw * gamma[1] - w2 * mu[1] + sign[1] * zk
+        c = kappa[2] + iw * gamma[2] - w2 * mu[2] + sign[2] * zk
+        d = kappa[3] + iw * gamma[3] - w2 * mu[3] + sign[3] * zk
+        det = a * d - b * c
+        dr, di = det.real, det.imag
+        abs2 = dr * dr + di * di
+        zero[k] = abs2 == 0
+        singular |= zero[k]
+        invr[k] = dr / abs2
+        invi[k] = -(di / abs2)
+        for j in range(wanted.size):
+            ej = wanted[j]
+            num = d if ej == 0 else (a if ej == 3 else (-b if ej == 1 else -c))
+            out[k, j] = num * complex(invr[k], invi[k])
+    if singular:
+        for k in range(n):
+            if zero[k]:
+                out[k, :] = complex(math.inf, 0.0)  # an undamped resonance on the grid: unbounded, never NaN
