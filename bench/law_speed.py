@@ -8,6 +8,15 @@ rounds so that a change of machine load hits both; best CPU time
 between machines.  Also prints the largest relative difference of the two.
 
     PYTHONPATH=src:bench python bench/law_speed.py
+    PYTHONPATH=src:bench python bench/law_speed.py --frf   # FRF on a new System: numpy vs compiled law kernel
+
+``--frf``: the FRF y_o / y_i of the frequency-dependent supports of
+``bench/frf.py`` on a new System of the same links (the law evaluated each
+time), at 2 000 and 200 000 points, with ``RBH_COMPILED=0`` (the numpy
+path, what a one-design command uses) and ``RBH_COMPILED=1`` (the compiled
+law kernel of :mod:`rbh.analysis._numba_laws` where it applies: the
+fractional Zener bushing; the others stay on numpy), alternating in rounds
+in one process after the kernels are loaded; best CPU time.
 """
 
 from __future__ import annotations
@@ -120,5 +129,51 @@ def main(sizes=(2_000, 200_000)):
     return int(status)
 
 
+def frf_main(sizes=(2_000, 200_000)):
+    """Fresh-System FRF rates, numpy path and compiled law kernel alternating in one process."""
+    from frf import fresh, frequency_dependent_systems
+
+    from rbh.analysis import compiled
+    from rbh.analysis.frf import receptance
+
+    os.environ["RBH_COMPILED"] = "1"
+    loaded = compiled.law_kernels(0) is not None
+    print(
+        f"FRF y_o / y_i on a new System (law evaluated); numpy {np.__version__}; "
+        f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; load average {os.getloadavg()[0]:.1f} on "
+        f"{os.cpu_count()} cores; compiled kernels {'loaded before timing' if loaded else 'NOT available'}; "
+        "best CPU time, RBH_COMPILED=0 and =1 alternating"
+    )
+    print(f"{'points':>8} {'support':<16} {'numpy pts/s':>12} {'compiled pts/s':>15} {'ratio':>6} {'max rel diff':>13}")
+    status = 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the DMA table is held outside its frequency range
+        systems = frequency_dependent_systems()
+        for npts in sizes:
+            w = 2 * np.pi * np.linspace(0, 200, npts)
+            repeat = 30 if npts <= 10_000 else 3
+            for name, system in systems.items():
+                times, results = {}, {}
+                for _ in range(3):
+                    for mode in ("0", "1"):
+                        os.environ["RBH_COMPILED"] = mode
+
+                        def run():
+                            results[mode] = receptance(fresh(system), w, "y_i", "y_o")[:, 0, 0]
+
+                        times[mode] = min(times.get(mode, np.inf), cpu_best(run, repeat))
+                a, b = results["0"], results["1"]
+                diff = float(np.max(np.abs(a - b) / np.abs(a)))
+                status |= diff > 1e-12
+                print(
+                    f"{npts:>8} {name:<16} {npts / times['0']:>12.3e} {npts / times['1']:>15.3e} "
+                    f"{times['0'] / times['1']:>5.2f}x {diff:>13.1e}"
+                )
+    os.environ.pop("RBH_COMPILED", None)
+    return int(status)
+
+
 if __name__ == "__main__":
+    if "--frf" in sys.argv[1:]:
+        sys.exit(frf_main())
     sys.exit(main())

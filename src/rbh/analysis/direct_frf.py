@@ -415,37 +415,35 @@ def _compiled_pair(system: System, omega: np.ndarray, pos, in_idx, out_idx) -> "
     """The direct solve by the compiled law kernel (:mod:`rbh.analysis._numba_laws`), or None where it does
     not apply: two free nodes, constant diagonal links but one, a shear pad or thin-layer bushing of a
     fractional Zener material without damping coefficient."""
-    from ..material_laws import FractionalZener
-    from ..support.bushing import Bushing
-    from ..support.layer import _LayerStiffness
-    from ..support.shear_pad import ShearPad
-
+    types = _law_types()
     law_link, constants = None, []
     for link in system.links:
         if link.is_constant:
-            k, c = link.stiffness.constant, link.damping.constant
-            if k[0, 1] != 0 or k[1, 0] != 0 or c[0, 1] != 0 or c[1, 0] != 0:
-                return None
-            constants.append((link, k, c))
+            constants.append(link)
             continue
         fn = link.stiffness._function
-        if law_link is not None or not link.damping.is_constant or np.any(link.damping.constant):
-            return None
-        if not isinstance(fn, _LayerStiffness):
+        if law_link is not None or type(fn) is not types["stiffness"]:
+            return None  # the usual refusal first: a table, a sum, a second frequency-dependent link
+        if not link.damping.is_constant or np.any(link.damping.constant):
             return None
         layer = fn.layer
-        if type(layer) is ShearPad:
+        if type(layer) is types["shear-pad"]:
             geometry, geo = 0, [layer.area / layer.thickness]
-        elif type(layer) is Bushing and layer.law == "thin-layer":
+        elif type(layer) is types["bushing"] and layer.law == "thin-layer":
             geometry, geo = 1, [layer.inner_radius + layer.thickness / 2, layer.thickness, layer.length]
         else:
             return None
         m = layer.material
-        if type(m) is not FractionalZener:
+        if type(m) is not types["zener"]:
             return None
         law_link = (link, geometry, np.array(geo, dtype=float), m)
     if law_link is None:
         return None
+    for i, lk in enumerate(constants):
+        k, c = lk.stiffness.constant, lk.damping.constant
+        if k[0, 1] != 0 or k[1, 0] != 0 or c[0, 1] != 0 or c[1, 0] != 0:
+            return None
+        constants[i] = (lk, k, c)
     link, geometry, geo, m = law_link
     kernel = compiled.law_kernels(COMPILED_WORK * omega.size)
     nf = omega.size
@@ -497,6 +495,22 @@ def _compiled_pair(system: System, omega: np.ndarray, pos, in_idx, out_idx) -> "
             for rr, col, ej in pairs:
                 X[a : a + n, rr, col] = out[:n, int(np.searchsorted(wanted, ej))]
     return X
+
+
+_LAW_TYPES: dict = {}
+
+
+def _law_types() -> dict:
+    """The classes the compiled law kernel knows, imported once (here, not at module level: no import cycle)."""
+    if not _LAW_TYPES:
+        from ..material_laws import FractionalZener
+        from ..support.bushing import Bushing
+        from ..support.layer import _LayerStiffness
+        from ..support.shear_pad import ShearPad
+
+        _LAW_TYPES.update(stiffness=_LayerStiffness, bushing=Bushing, zener=FractionalZener)
+        _LAW_TYPES["shear-pad"] = ShearPad
+    return _LAW_TYPES
 
 
 def _touched(a, b, keys):
