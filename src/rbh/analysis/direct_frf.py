@@ -355,10 +355,12 @@ def _direct_xy(system: System, omega: np.ndarray, in_idx, out_idx) -> "np.ndarra
     if pos is None:
         return None
     nf = omega.size
-    if len(pos) == 2 and compiled.law_kernels(COMPILED_WORK * nf) is not None:
-        X = _compiled_pair(system, omega, pos, in_idx, out_idx)
-        if X is not None:
-            return X
+    if len(pos) == 2:
+        kernel = compiled.law_kernels(COMPILED_WORK * nf)
+        if kernel is not None:
+            X = _compiled_pair(kernel, system, omega, pos, in_idx, out_idx)
+            if X is not None:
+                return X
     X = np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
     if nf > CACHE_POINTS[1]:
         for a in range(0, nf, BLOCK):
@@ -411,7 +413,7 @@ def _solve(ent: _Entries, nn, in_idx, out_idx, X, part: slice):
 
 
 
-def _compiled_pair(system: System, omega: np.ndarray, pos, in_idx, out_idx) -> "np.ndarray | None":
+def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_idx) -> "np.ndarray | None":
     """The direct solve by the compiled law kernel (:mod:`rbh.analysis._numba_laws`), or None where it does
     not apply: two free nodes, constant diagonal links but one, a shear pad or thin-layer bushing of a
     fractional Zener material without damping coefficient."""
@@ -424,7 +426,7 @@ def _compiled_pair(system: System, omega: np.ndarray, pos, in_idx, out_idx) -> "
         fn = link.stiffness._function
         if law_link is not None or type(fn) is not types["stiffness"]:
             return None  # the usual refusal first: a table, a sum, a second frequency-dependent link
-        if not link.damping.is_constant or np.any(link.damping.constant):
+        if not link.damping.is_constant or link.damping.constant.any():
             return None
         layer = fn.layer
         if type(layer) is types["shear-pad"]:
@@ -445,18 +447,18 @@ def _compiled_pair(system: System, omega: np.ndarray, pos, in_idx, out_idx) -> "
             return None
         constants[i] = (lk, k, c)
     link, geometry, geo, m = law_link
-    kernel = compiled.law_kernels(COMPILED_WORK * omega.size)
     nf = omega.size
     w = np.ascontiguousarray(omega, dtype=float)
     keys = ((0, 0), (0, 1), (1, 0), (1, 1))
+    X = np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
     plans = []
     for axis in (0, 1):
         cols = [c for c, j in enumerate(in_idx) if j % 2 == axis]
         rows = [r for r, j in enumerate(out_idx) if j % 2 == axis]
         if not cols or not rows:
             continue
-        kappa, gamma = np.zeros(4, dtype=complex), np.zeros(4, dtype=complex)
-        mu, sign = np.zeros(4), np.zeros(4)
+        # the entries' constant parts on Python numbers (a handful of values: array calls would cost more)
+        kappa, gamma, mu, sign = [0j] * 4, [0j] * 4, [0.0] * 4, [0.0] * 4
         for lk, k, c in constants:
             kz, cz = complex(k[axis, axis]), complex(c[axis, axis])
             for e, sg in _touched(pos.get(lk.a), pos.get(lk.b), keys):
@@ -467,9 +469,10 @@ def _compiled_pair(system: System, omega: np.ndarray, pos, in_idx, out_idx) -> "
         for node, p in pos.items():
             mu[keys.index((p, p))] = system.masses[node]
         pairs = [(r, col, keys.index((out_idx[r] // 2, in_idx[col] // 2))) for r in rows for col in cols]
-        wanted = np.array(sorted({e for _, _, e in pairs}), dtype=np.int64)
-        plans.append((kappa, gamma, mu, sign, wanted, pairs))
-    X = np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
+        wanted = sorted({e for _, _, e in pairs})
+        column = {e: j for j, e in enumerate(wanted)}
+        consts = (np.array(kappa), np.array(gamma), np.array(mu), np.array(sign), np.array(wanted, dtype=np.int64))
+        plans.append((consts, [(r, col, column[e]) for r, col, e in pairs]))
     # r = (omega tau)^alpha by numpy's vectorised log and exp (as FractionalZener._modulus), the rest compiled
     r = np.abs(w)
     r *= m.tau * 10.0 ** m.log10_shift()
@@ -482,19 +485,28 @@ def _compiled_pair(system: System, omega: np.ndarray, pos, in_idx, out_idx) -> "
     elastic, nu_or_k = (0, float(m.nu)) if m.nu is not None else (1, float(m.bulk_modulus))
     nb = min(nf, COMPILED_BLOCK)
     G, GK, mu2, y, m2y = (np.empty(nb, dtype=complex) for _ in range(5))
-    outs = [np.empty((nb, plan[4].size), dtype=complex) for plan in plans]
+    direct_out = nb == nf and len(plans) == 1 and X.shape[1:] == (1, 1)  # one pair: written straight into X
+    outs = [X.reshape(nf, 1) if direct_out else np.empty((nb, plan[0][4].size), dtype=complex) for plan in plans]
     for a in range(0, nf, nb):
         n = min(nb, nf - a)
         if not kernel.moduli_mu(r[a : a + n], law, elastic, nu_or_k, geometry, geo, G, GK, mu2, y, m2y):
             return None  # an argument outside the compiled formulas: the numpy path
         e = np.exp(m2y[:n]) if geometry == 1 else m2y[:n]
-        for (kappa, gamma, mu, sign, wanted, pairs), out in zip(plans, outs):
+        for ((kappa, gamma, mu, sign, wanted), pairs), out in zip(plans, outs):
             kernel.layer_pair(
                 w[a : a + n], geometry, geo, G[:n], GK[:n], mu2[:n], y[:n], e, kappa, gamma, mu, sign, wanted, out
             )
-            for rr, col, ej in pairs:
-                X[a : a + n, rr, col] = out[:n, int(np.searchsorted(wanted, ej))]
+            if not direct_out:
+                for rr, col, j in pairs:
+                    X[a : a + n, rr, col] = out[:n, j]
     return X
+
+
+def _touched(a, b, keys):
+    """(entry, sign) of D that a link between nodes a and b (None: the foundation) enters."""
+    for p, q, sg in ((a, a, 1.0), (b, b, 1.0), (a, b, -1.0), (b, a, -1.0)):
+        if p is not None and q is not None:
+            yield keys.index((p, q)), sg
 
 
 _LAW_TYPES: dict = {}
@@ -511,10 +523,3 @@ def _law_types() -> dict:
         _LAW_TYPES.update(stiffness=_LayerStiffness, bushing=Bushing, zener=FractionalZener)
         _LAW_TYPES["shear-pad"] = ShearPad
     return _LAW_TYPES
-
-
-def _touched(a, b, keys):
-    """(entry, sign) of D that a link between nodes a and b (None: the foundation) enters."""
-    for p, q, sg in ((a, a, 1.0), (b, b, 1.0), (a, b, -1.0), (b, a, -1.0)):
-        if p is not None and q is not None:
-            yield keys.index((p, q)), sg
