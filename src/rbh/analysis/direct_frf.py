@@ -92,32 +92,26 @@ def dense_direct(D: np.ndarray, in_idx, out_idx) -> np.ndarray:
 def _inverse_2x2(E: dict, wanted=((0, 0), (0, 1), (1, 0), (1, 1))) -> dict:
     """Entries of the inverse of [[a, b], [c, d]] (each (nf,) complex) in closed form; inf where singular.
 
-    1/det is formed in real arithmetic (conj(det) / |det|^2): a complex division costs several real ones.
+    1/det as one reciprocal pass, the asked entries as products with it (the same formula whatever else is
+    asked, so that an entry has the same bits alone or with others).
     """
     a, b, c, d = E[(0, 0)], E[(0, 1)], E[(1, 0)], E[(1, 1)]
     det = a * d
     det -= b * c
-    dr, di = det.real, det.imag
-    abs2 = dr * dr
-    abs2 += di * di
-    singular = abs2.size and not abs2.min() > 0  # |det|^2 >= 0: one reduction finds a zero (or NaN)
-    inv = det  # det is a temporary of its own: 1/det overwrites it
+    zero = det == 0
+    singular = bool(zero.any())
     if singular:
         with np.errstate(divide="ignore", invalid="ignore"):
-            np.divide(dr, abs2, out=inv.real)
-            np.divide(di, abs2, out=inv.imag)
-        zero = abs2 == 0
+            inv = np.reciprocal(det, out=det)  # det is a temporary of its own
     else:
-        np.divide(dr, abs2, out=inv.real)
-        np.divide(di, abs2, out=inv.imag)
-    np.negative(inv.imag, out=inv.imag)
+        inv = np.reciprocal(det, out=det)
     num = {(0, 0): d, (1, 1): a, (0, 1): b, (1, 0): c}
     out = {}
     for key in wanted:
         h = num[key] * inv
         if key[0] != key[1]:
             np.negative(h, out=h)
-        if singular and zero.any():
+        if singular:
             h[zero] = np.inf  # an undamped resonance on the grid: unbounded, never NaN
         out[key] = h
     return out
@@ -289,9 +283,17 @@ class _Entries:
     def _assemble(self, axis):
         omega, nf = self._omega, self._omega.size
         Z, G = {}, {}
+        own = set()  # entries that are arrays made here (sums), safe to work on in place
 
         def add(key, z):
-            Z[key] = Z[key] + z if key in Z else z
+            if key not in Z:
+                Z[key] = z  # a link's value itself: never written to
+            elif key in own:
+                Z[key] += z
+            else:
+                Z[key] = Z[key] + z
+                if isinstance(Z[key], np.ndarray) and Z[key].dtype.kind == "c":
+                    own.add(key)
 
         for link, a, b, zs in self._values:
             z = zs[axis]
@@ -308,8 +310,13 @@ class _Entries:
         w2 = omega * omega
         masses = self._system.masses
         for node, p in self._pos.items():
-            # z - w^2 m (a new array: a link's values are never written to)
-            Z[(p, p)] = Z[(p, p)] - w2 * masses[node] if (p, p) in Z else -w2 * masses[node]
+            key = (p, p)
+            w2m = w2 * masses[node]
+            if key in own:
+                Z[key] -= w2m
+            else:
+                # z - w^2 m (a new array: a link's values are never written to)
+                Z[key] = Z[key] - w2m if key in Z else -w2m
         for key, z in Z.items():  # every entry a contiguous (nf,) complex array
             if not isinstance(z, np.ndarray):
                 Z[key] = np.full(nf, z, dtype=complex)
