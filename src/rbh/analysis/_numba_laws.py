@@ -21,7 +21,8 @@ some forty passes over memory, is fused into two compiled loops:
   pad's G* A / t, then D's entries of one direction for two free nodes
   (each a constant part kappa + i omega gamma - omega^2 mu plus the layer's
   value times a sign) and the asked entries of its inverse by the closed
-  form of :func:`rbh.analysis.direct_frf._inverse_2x2` (conj(det) / |det|^2, inf where det = 0).
+  form of :func:`rbh.analysis.direct_frf._inverse_2x2` (its entries times 1/det, here as
+  conj(det) / |det|^2; inf where det = 0).
 
 The formulas are the numpy path's, so the two agree to round-off
 (tests/test_fd_direct.py, 1e-12).  :func:`moduli_mu` reports arguments

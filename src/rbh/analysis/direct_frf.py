@@ -15,6 +15,17 @@ are cached on the system for the most recent grid of
 output, another kind, a transmissibility) solves without evaluating the law;
 longer grids are evaluated in blocks of :data:`BLOCK` frequencies, so that
 memory stays bounded and the temporaries stay in cache.
+
+Only the work the asked DOFs need is done: each coefficient is evaluated
+once per frequency, its diagonal only
+(:meth:`~rbh.system.Coefficient2x2.diagonal_values`: an isotropic layer's
+law once for x and y), a direction's entries of D are assembled when a DOF
+of that direction is asked for, and only the asked entries of the 2x2
+inverse are formed.  With the compiled kernels allowed
+(:func:`rbh.analysis.compiled.law_kernels`: ``RBH_COMPILED=1`` or a work of
+:data:`COMPILED_WORK` per point reaching the threshold), a fractional Zener
+shear pad or thin-layer bushing on two free nodes is evaluated with the
+solve in :mod:`rbh.analysis._numba_laws` (not kept on the system).
 """
 
 from __future__ import annotations
