@@ -184,7 +184,8 @@ def test_one_pair_on_a_new_system_equals_the_dense_solve(name):
     assert _pointwise(H, _dense(system, OMEGA, every, every)) < RTOL
 
 
-def test_a_pair_in_one_direction_assembles_that_direction_only():
+def test_a_pair_in_one_direction_assembles_that_direction_only(monkeypatch):
+    monkeypatch.setenv("RBH_COMPILED", "0")  # the numpy path's entries (the compiled kernel assembles none)
     system = SYSTEMS["Zener bushing"]()
     receptance(system, OMEGA[:2000], "y_i", "y_o")
     ent = system.cache["frf-direction-entries"][1]
@@ -315,3 +316,18 @@ def test_the_compiled_kernel_is_not_used_for_a_one_design_command_by_default(mon
     from rbh.analysis import compiled
 
     assert compiled.law_kernels(direct_frf.COMPILED_WORK * 200_000) is None
+
+
+def test_the_compiled_kernel_keeps_the_grid_s_link_values_and_repeats_its_bits(monkeypatch):
+    pytest.importorskip("numba")
+    monkeypatch.setenv("RBH_COMPILED", "1")
+    system = SYSTEMS["Zener bushing"]()
+    w = OMEGA[1:2001]
+    H1 = receptance(system, w, "y_i", "y_o")
+    assert "frf-direction-entries" in system.cache  # kept as on the numpy path
+    assert np.array_equal(receptance(system, w, ["y_i"], ["y_o", "y_i"])[:, :1], H1)
+    # the transmissibility reads the kept layer values: k* H, checked against the dense solve
+    T = rbh.frf(system, "y_i", "y", w / (2 * np.pi), kind="transmissibility").H[:, 0, 0]
+    Hoo = _dense(system, w, ["y_i"], ["y_o"])[:, 0, 0]
+    ks = system.link("support").stiffness(w)[:, 1, 1]
+    assert _rel(T, ks * Hoo) < 1e-10

@@ -140,6 +140,7 @@ def moduli_mu(r, law, elastic, nu_or_k, geometry, geo, G_out, GK_out, mu2_out, y
         _c16,  # mu^2
         _c16,  # y
         _c16,  # e = exp(-2 y)
+        _c16,  # out: the layer's value k* per point
         _c16,  # kappa of D00, D01, D10, D11
         _c16,  # gamma (times i omega)
         _f8,  # mu (times -omega^2)
@@ -149,13 +150,12 @@ def moduli_mu(r, law, elastic, nu_or_k, geometry, geo, G_out, GK_out, mu2_out, y
     ),
     **_OPTS,
 )
-def layer_pair(w, geometry, geo, G, GK, mu2, y, e, kappa, gamma, mu, sign, wanted, out):
+def layer_pair(w, geometry, geo, G, GK, mu2, y, e, z, kappa, gamma, mu, sign, wanted, out):
     """The layer's stiffness and the asked entries of D(omega)^-1 of one direction, per point.
 
     A zero determinant is marked in the loop and mended afterwards (inf), not branched on per entry.
     """
     n = w.size
-    z = np.empty(n, dtype=np.complex128)
     if geometry == SHEAR_PAD:
         z[:] = GK[:n]
     else:

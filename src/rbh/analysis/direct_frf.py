@@ -375,6 +375,7 @@ def _direct_xy(system: System, omega: np.ndarray, in_idx, out_idx) -> "np.ndarra
     nf = omega.size
     if len(pos) == 2:
         kernel = compiled.law_kernels(COMPILED_WORK * nf)
+        # also on a kept grid: the compiled solve gives the same bits whether or not the grid was seen before
         if kernel is not None:
             X = _compiled_pair(kernel, system, omega, pos, in_idx, out_idx)
             if X is not None:
@@ -503,6 +504,8 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
     elastic, nu_or_k = (0, float(m.nu)) if m.nu is not None else (1, float(m.bulk_modulus))
     nb = min(nf, COMPILED_BLOCK)
     G, GK, mu2, y, m2y = (np.empty(nb, dtype=complex) for _ in range(5))
+    keep = CACHE_POINTS[0] <= nf <= CACHE_POINTS[1] and bool(plans)
+    z = np.empty(nf if keep else nb, dtype=complex)  # the layer's k*: kept with the grid's entries
     direct_out = nb == nf and len(plans) == 1 and X.shape[1:] == (1, 1)  # one pair: written straight into X
     outs = [X.reshape(nf, 1) if direct_out else np.empty((nb, plan[0][4].size), dtype=complex) for plan in plans]
     for a in range(0, nf, nb):
@@ -511,13 +514,55 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
             return None  # an argument outside the compiled formulas: the numpy path
         e = np.exp(m2y[:n]) if geometry == 1 else m2y[:n]
         for ((kappa, gamma, mu, sign, wanted), pairs), out in zip(plans, outs):
+            zs = z[a : a + n] if keep else z[:n]
             kernel.layer_pair(
-                w[a : a + n], geometry, geo, G[:n], GK[:n], mu2[:n], y[:n], e, kappa, gamma, mu, sign, wanted, out
+                w[a : a + n], geometry, geo, G[:n], GK[:n], mu2[:n], y[:n], e, zs, kappa, gamma, mu, sign, wanted, out
             )
             if not direct_out:
                 for rr, col, j in pairs:
                     X[a : a + n, rr, col] = out[:n, j]
+    if keep:
+        # as the numpy path: the grid's link values kept, so that another output, kind or a transmissibility
+        # on this grid does not evaluate the law again
+        # (the constant links' values are made when the entries are first read: most calls never do)
+        values = [(lk, pos.get(lk.a), pos.get(lk.b), (z, z) if lk is link else None) for lk in system.links]
+        system.cache["frf-direction-entries"] = (w.tobytes(), _LateEntries(system, w, pos, values))
     return X
+
+
+class _LateEntries:
+    """:class:`_Entries` of a grid solved by the compiled kernel: the layer's values kept, the constant links'
+    values (``None`` in ``values``) made on first use."""
+
+    __slots__ = ("_system", "_omega", "_pos", "_values", "_entries")
+
+    def __init__(self, system, omega, pos, values):
+        self._system, self._omega, self._pos, self._values = system, omega, pos, values
+        self._entries = None
+
+    def _made(self) -> _Entries:
+        if self._entries is None:
+            w, values = self._omega, []
+            for lk, a, b, zs in self._values:
+                if zs is None:
+                    k, c = lk.stiffness.diagonal_values(w), lk.damping.diagonal_values(w)
+                    zx = _z(k[0], c[0], w)
+                    zs = (zx, zx if _same(k[0], k[1]) and _same(c[0], c[1]) else _z(k[1], c[1], w))
+                values.append((lk, a, b, zs))
+            self._entries = _Entries(self._system, w, self._pos, values)
+        return self._entries
+
+    def axis(self, axis: int):
+        return self._made().axis(axis)
+
+    def __getitem__(self, i):
+        return self._made()[i]
+
+    def __len__(self):
+        return 2
+
+    def __iter__(self):
+        return iter(self._made())
 
 
 def _touched(a, b, keys):
