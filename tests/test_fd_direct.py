@@ -331,3 +331,18 @@ def test_the_compiled_kernel_keeps_the_grid_s_link_values_and_repeats_its_bits(m
     Hoo = _dense(system, w, ["y_i"], ["y_o"])[:, 0, 0]
     ks = system.link("support").stiffness(w)[:, 1, 1]
     assert _rel(T, ks * Hoo) < 1e-10
+
+
+@pytest.mark.parametrize(
+    "name", ["pu-shore-90a-typical", "pu-shore-90a-dma-typical", "pu-shore-70a-typical", "pu-paper", "nu-zener"]
+)
+def test_shear_modulus_alone_equals_moduli_g_times_the_scale(name):
+    if name == "nu-zener":
+        from rbh.material_laws import FractionalZener
+
+        m = FractionalZener(40e6, 2e9, 1e-9, 0.3, nu=0.49)
+    else:
+        m = rbh.materials.load_material(name)
+    for scale in (1.0, 5408e-6 / 0.002):
+        ref = _quiet(m.moduli, OMEGA).G * scale
+        assert _rel(_quiet(m.shear_modulus, OMEGA, scale), ref) < 1e-15

@@ -164,6 +164,20 @@ class Material:
             Kc = np.full(E.shape, 1.0 / K, dtype=complex)
         return Moduli(E, G, Kc)
 
+    def shear_modulus(self, omega, scale: float = 1.0) -> np.ndarray:
+        """``scale`` times G*(omega) (Pa times ``scale``), ndarray (nf,) complex: :meth:`moduli`' G* alone.
+
+        The shear pad's k* = G* A / t needs neither 1/K* nor a separate scaling pass: the scale is folded
+        into the formula's constant (one pass over E* with nu, three with a bulk modulus).
+        """
+        E = self.youngs(omega)
+        if self.nu is not None:
+            return np.multiply(E, 0.5 / (1.0 + self.nu) * scale, dtype=complex)
+        K = self.bulk_modulus
+        G = np.multiply(E, 3.0 * K * scale, dtype=complex)
+        G /= np.subtract(9.0 * K, E)
+        return G
+
     def storage_and_loss(self, f_hz) -> tuple[np.ndarray, np.ndarray]:
         """(E' in Pa, eta) at frequencies ``f_hz`` (Hz)."""
         E = self.youngs(2 * np.pi * np.atleast_1d(np.asarray(f_hz, dtype=float)))
@@ -411,8 +425,9 @@ class TabulatedMaterial(Material):
         """E* at ln(reduced f / Hz) = ``ln_f`` (-inf: 0 Hz)."""
         ln_t, ln_E = self._ln_table
         lo, hi = ln_t[0] + math.log1p(-1e-9), ln_t[-1] + math.log1p(1e-9)
-        below = ln_f < lo
-        if ln_f.size and (ln_f.max() > hi or (below.any() and np.isfinite(ln_f[below]).any())):
+        # one reduction each for the usual grid inside the table (the mask only when something is below)
+        outside = ln_f.size and (ln_f.max() > hi or (ln_f.min() < lo and np.isfinite(ln_f[ln_f < lo]).any()))
+        if outside:
             # 0 Hz (statics) takes the lowest tabulated value by definition; other frequencies are flagged
             # (one message per material, so that repeated evaluations warn once)
             warnings.warn(
@@ -422,10 +437,11 @@ class TabulatedMaterial(Material):
                 stacklevel=3,
             )
         # linear in log f; np.interp holds the end values outside the table (-inf included)
-        E = np.exp(np.interp(ln_f, ln_t, ln_E))
+        E = np.interp(ln_f, ln_t, ln_E)
+        np.exp(E, out=E)
         out = np.empty(E.shape, dtype=complex)
         out.real = E
-        out.imag = E * np.interp(ln_f, ln_t, self.loss_factor)
+        np.multiply(E, np.interp(ln_f, ln_t, self.loss_factor), out=out.imag)
         return out
 
     @property

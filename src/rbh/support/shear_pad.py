@@ -153,7 +153,7 @@ class ShearPad(Layer):
 
     def diagonal_stiffness(self, omega) -> tuple[np.ndarray, np.ndarray]:
         # simple shear: the same in x and y, the law evaluated once
-        k = self.material.moduli(np.atleast_1d(np.asarray(omega, float))).G * (self.area / self.thickness)
+        k = self.material.shear_modulus(np.atleast_1d(np.asarray(omega, float)), self.area / self.thickness)
         return k, k
 
     def geometry(self) -> dict:
