@@ -262,7 +262,17 @@ class Bushing(Layer):
 
     def diagonal_stiffness(self, omega) -> tuple[np.ndarray, np.ndarray]:
         # radial: the same in x and y, the law evaluated once
-        k = np.asarray(self.radial_stiffness(self.material.moduli(np.atleast_1d(np.asarray(omega, float)))), complex)
+        omega = np.atleast_1d(np.asarray(omega, float))
+        m = self.material
+        if m.bulk_modulus is not None:
+            # a real bulk modulus: 1/K* is the number 1/K (no array of it), G* alone
+            G, Kc = m.shear_modulus(omega), 1.0 / m.bulk_modulus
+        else:
+            md = m.moduli(omega)
+            G, Kc = md.G, md.bulk_compliance
+        args = (G, Kc, self.inner_radius, self.thickness, self.length)
+        k = long_bush_stiffness(*args) if self.law == "long" else thin_layer_bush_stiffness(*args)
+        k = np.asarray(k, complex)
         return k, k
 
     def geometry(self) -> dict:
