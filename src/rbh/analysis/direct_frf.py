@@ -445,7 +445,7 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
         fn = link.stiffness._function
         if law_link is not None or type(fn) is not types["stiffness"]:
             return None  # the usual refusal first: a table, a sum, a second frequency-dependent link
-        if not link.damping.is_constant or link.damping.constant.any():
+        if not link.damping.is_constant or any(v for row in link.damping.constant.tolist() for v in row):
             return None
         layer = fn.layer
         if type(layer) is types["shear-pad"]:
@@ -490,20 +490,24 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
         pairs = [(r, col, keys.index((out_idx[r] // 2, in_idx[col] // 2))) for r in rows for col in cols]
         wanted = sorted({e for _, _, e in pairs})
         column = {e: j for j, e in enumerate(wanted)}
-        consts = (np.array(kappa), np.array(gamma), np.array(mu), np.array(sign), np.array(wanted, dtype=np.int64))
+        kg, ms = np.array([kappa, gamma]), np.array([mu, sign])  # rows of C arrays: contiguous, as the kernel wants
+        consts = (kg[0], kg[1], ms[0], ms[1], np.array(wanted, dtype=np.int64))
         plans.append((consts, [(r, col, column[e]) for r, col, e in pairs]))
     # r = (omega tau)^alpha by numpy's vectorised log and exp (as FractionalZener._modulus), the rest compiled
     r = np.abs(w)
     r *= m.tau * 10.0 ** m.log10_shift()
     if m.alpha != 1:
-        with np.errstate(divide="ignore"):  # ln 0 = -inf gives r = 0 at rest
+        if nf and r.min() > 0:
             np.log(r, out=r)
+        else:
+            with np.errstate(divide="ignore"):  # ln 0 = -inf gives r = 0 at rest
+                np.log(r, out=r)
         r *= m.alpha
         np.exp(r, out=r)
     law = np.array([m.E_0, m.E_inf, math.cos(0.5 * math.pi * m.alpha), math.sin(0.5 * math.pi * m.alpha)])
     elastic, nu_or_k = (0, float(m.nu)) if m.nu is not None else (1, float(m.bulk_modulus))
     nb = min(nf, COMPILED_BLOCK)
-    G, GK, mu2, y, m2y = (np.empty(nb, dtype=complex) for _ in range(5))
+    G, GK, mu2, y, m2y = np.empty((5, nb), dtype=complex)  # contiguous rows
     keep = CACHE_POINTS[0] <= nf <= CACHE_POINTS[1] and bool(plans)
     z = np.empty(nf if keep else nb, dtype=complex)  # the layer's k*: kept with the grid's entries
     direct_out = nb == nf and len(plans) == 1 and X.shape[1:] == (1, 1)  # one pair: written straight into X
