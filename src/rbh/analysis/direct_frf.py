@@ -15,21 +15,42 @@ are cached on the system for the most recent grid of
 output, another kind, a transmissibility) solves without evaluating the law;
 longer grids are evaluated in blocks of :data:`BLOCK` frequencies, so that
 memory stays bounded and the temporaries stay in cache.
+
+Only the work the asked DOFs need is done: each coefficient is evaluated
+once per frequency, its diagonal only
+(:meth:`~rbh.system.Coefficient2x2.diagonal_values`: an isotropic layer's
+law once for x and y), a direction's entries of D are assembled when a DOF
+of that direction is asked for, and only the asked entries of the 2x2
+inverse are formed.  With the compiled kernels allowed
+(:func:`rbh.analysis.compiled.law_kernels`: ``RBH_COMPILED=1`` or a work of
+:data:`COMPILED_WORK` per point reaching the threshold), a fractional Zener
+shear pad or thin-layer bushing on two free nodes is evaluated with the
+solve in :mod:`rbh.analysis._numba_laws` (not kept on the system).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..system import System, coupled_groups, dof_names
+from . import compiled
 
-__all__ = ["BLOCK", "CACHE_POINTS", "direct", "direction_entries"]
+__all__ = ["BLOCK", "CACHE_POINTS", "COMPILED_WORK", "direct", "direction_entries"]
 
 #: Grids with this many points (inclusive range) keep their link values on the system.
 CACHE_POINTS = (64, 262_144)
 
 #: Frequencies per block of an uncached grid.
 BLOCK = 16_384
+
+#: Work per frequency of the compiled law + 2x2 solve, in the units of :data:`rbh.analysis.compiled.THRESHOLD`
+#: (a one-pair FRF of the paper model counts 8 per point; the law and the solve are several times that).
+COMPILED_WORK = 8
+
+#: Frequencies per block of the compiled law kernels (their scratch arrays stay in cache).
+COMPILED_BLOCK = 4096
 
 
 def direct(system: System, omega: np.ndarray, in_idx, out_idx) -> np.ndarray:
@@ -82,28 +103,27 @@ def dense_direct(D: np.ndarray, in_idx, out_idx) -> np.ndarray:
 def _inverse_2x2(E: dict, wanted=((0, 0), (0, 1), (1, 0), (1, 1))) -> dict:
     """Entries of the inverse of [[a, b], [c, d]] (each (nf,) complex) in closed form; inf where singular.
 
-    1/det is formed in real arithmetic (conj(det) / |det|^2): a complex division costs several real ones.
+    1/det as one reciprocal pass, the asked entries as products with it (the same formula whatever else is
+    asked, so that an entry has the same bits alone or with others).
     """
     a, b, c, d = E[(0, 0)], E[(0, 1)], E[(1, 0)], E[(1, 1)]
     det = a * d
     det -= b * c
-    dr, di = det.real, det.imag
-    abs2 = dr * dr
-    abs2 += di * di
-    inv = np.empty(det.shape, dtype=complex)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        np.divide(dr, abs2, out=inv.real)
-        np.divide(di, abs2, out=inv.imag)
-    np.negative(inv.imag, out=inv.imag)
+    zero = det == 0
+    singular = bool(zero.any())
+    if singular:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = np.reciprocal(det, out=det)  # det is a temporary of its own
+    else:
+        inv = np.reciprocal(det, out=det)
     num = {(0, 0): d, (1, 1): a, (0, 1): b, (1, 0): c}
     out = {}
-    singular = abs2 == 0
     for key in wanted:
         h = num[key] * inv
         if key[0] != key[1]:
             np.negative(h, out=h)
-        if singular.any():
-            h[singular] = np.inf  # an undamped resonance on the grid: unbounded, never NaN
+        if singular:
+            h[zero] = np.inf  # an undamped resonance on the grid: unbounded, never NaN
         out[key] = h
     return out
 
@@ -111,11 +131,16 @@ def _inverse_2x2(E: dict, wanted=((0, 0), (0, 1), (1, 0), (1, 1))) -> dict:
 def _xy_nodes(system: System):
     """Free nodes and their positions when the DOFs are (x, y) per free node in order (else None); cached."""
     key = "frf-xy-nodes"
-    if key not in system.cache:
-        free = [node for node in system.nodes if node not in system.fixed]
-        ok = 2 * len(free) == system.n and system.dofs == tuple(d for node in free for d in dof_names(node))
-        system.cache[key] = {node: p for p, node in enumerate(free)} if ok else None
-    return system.cache[key]
+    cache = system.cache
+    if key not in cache:
+        fixed = system.fixed
+        free = [node for node in system.masses if node not in fixed]
+        if type(system).dofs is System.dofs:
+            ok = True  # System.dofs is (x_<node>, y_<node>) per free node in order, by its definition
+        else:
+            ok = 2 * len(free) == system.n and system.dofs == tuple(d for node in free for d in dof_names(node))
+        cache[key] = {node: p for p, node in enumerate(free)} if ok else None
+    return cache[key]
 
 
 def direction_entries(system: System, omega: np.ndarray, evaluate: bool = True):
@@ -123,10 +148,16 @@ def direction_entries(system: System, omega: np.ndarray, evaluate: bool = True):
 
     Also, per direction, the link values z = k + i omega c (a number or an
     (nf,) array) of the links to the foundation, by link (for the
-    transmissibility), keyed by ``id(link)``.  Cached on the system for the
-    most recent grid of :data:`CACHE_POINTS` points, evaluated in blocks of
-    :data:`BLOCK` frequencies; ``evaluate=False`` returns only a cached
-    grid's values (None when this grid is not the one kept).
+    transmissibility), keyed by ``id(link)``.  Returned as ``entries`` with
+    ``entries[0][axis]`` the entries of D and ``entries[1][axis]`` the
+    foundation links' values of direction ``axis`` (0: x, 1: y).  The link
+    values are evaluated once per frequency (both directions of an
+    isotropic layer from one law evaluation); a direction's entries are
+    assembled when first asked for, so that a pair in one direction does
+    not assemble the other.  Cached on the system for the most recent grid
+    of :data:`CACHE_POINTS` points, evaluated in blocks of :data:`BLOCK`
+    frequencies; ``evaluate=False`` returns only a cached grid's values
+    (None when this grid is not the one kept).
     """
     omega = np.asarray(omega, dtype=float)
     lo, hi = CACHE_POINTS
@@ -150,9 +181,12 @@ def _entries_in_blocks(system: System, omega: np.ndarray):
     nf = omega.size
     if nf <= BLOCK:
         return _entries(system, omega)
+    pos = _xy_nodes(system)
+    if pos is None:
+        return None
     parts = []
     for a in range(0, nf, BLOCK):
-        part = _entries(system, omega[a : a + BLOCK])
+        part = _link_values(system, omega[a : a + BLOCK], pos)
         if part is None:
             return None
         parts.append(part)
@@ -160,80 +194,177 @@ def _entries_in_blocks(system: System, omega: np.ndarray):
     def join(values):
         return values[0] if np.ndim(values[0]) == 0 else np.concatenate(values)
 
-    axes = [{key: join([p[0][axis][key] for p in parts]) for key in parts[0][0][axis]} for axis in (0, 1)]
-    ground = [{key: join([p[1][axis][key] for p in parts]) for key in parts[0][1][axis]} for axis in (0, 1)]
-    return axes, ground
+    joined = []
+    for j, (link, a, b, _) in enumerate(parts[0]):
+        zx = join([p[j][3][0] for p in parts])
+        shared = all(p[j][3][1] is p[j][3][0] for p in parts)
+        zy = zx if shared else join([p[j][3][1] for p in parts])
+        joined.append((link, a, b, (zx, zy)))
+    return _Entries(system, omega, pos, joined)
 
 
 def _entries(system: System, omega: np.ndarray):
     pos = _xy_nodes(system)
     if pos is None:
         return None
-    nf = omega.size
-    w2 = omega * omega
-    links = []
+    values = _link_values(system, omega, pos)
+    return None if values is None else _Entries(system, omega, pos, values)
+
+
+def _link_values(system: System, omega: np.ndarray, pos):
+    """[(link, node a, node b, (z_x, z_y))] of every link, z = k + i omega c; None when a link couples x and y.
+
+    Each coefficient is evaluated once over the frequencies (its diagonal
+    only, :meth:`~rbh.system.Coefficient2x2.diagonal_values`); a direction's
+    value is the other's object when they are equal (an isotropic layer, a
+    bearing with k_x = k_y), so that it is worked on once.
+    """
+    out = []
     for link in system.links:
-        values = []
-        for coef in (link.stiffness, link.damping):
-            if coef.is_constant:
-                v = coef.constant
-                if v[0, 1] != 0 or v[1, 0] != 0:
-                    return None  # a cross term couples x and y
-                values.append(v)
-            else:
-                v = coef(omega)
-                if np.any(v[:, 0, 1]) or np.any(v[:, 1, 0]):
-                    return None
-                values.append(v)
-        links.append((link, pos.get(link.a), pos.get(link.b), values[0], values[1]))
-    axes, ground = [], []
-    for axis in (0, 1):
+        k = link.stiffness.diagonal_values(omega)
+        if k is None:
+            return None  # a cross term couples x and y
+        c = link.damping.diagonal_values(omega)
+        if c is None:
+            return None
+        zx = _z(k[0], c[0], omega)
+        if _same(k[0], k[1]) and _same(c[0], c[1]):
+            zy = zx
+        else:
+            zy = _z(k[1], c[1], omega)
+        out.append((link, pos.get(link.a), pos.get(link.b), (zx, zy)))
+    return out
+
+
+def _same(u, v) -> bool:
+    """u and v are the same array, or equal numbers."""
+    if u is v:
+        return True
+    return not isinstance(u, np.ndarray) and not isinstance(v, np.ndarray) and u == v
+
+
+def _z(k, c, omega):
+    """k + i omega c of one direction: complex (nf,) array, or a number when constant and undamped.
+
+    ``k`` and ``c`` are numbers or (nf,) arrays; an array ``k`` is never written to (it may be returned).
+    """
+    if not isinstance(c, np.ndarray):
+        cc = complex(c)
+        if cc == 0:
+            return k
+        z = np.empty(omega.size, dtype=complex)
+        if cc.imag == 0:
+            np.multiply(omega, cc.real, out=z.imag)
+            if not isinstance(k, np.ndarray):
+                # a constant k: its real part written, its imaginary part added (no complex pass)
+                kc = complex(k)
+                z.real = kc.real
+                if kc.imag != 0:
+                    z.imag += kc.imag
+                return z
+            z.real = 0.0
+        else:
+            z[...] = 1j * cc * omega
+    else:
+        z = 1j * omega * c
+    z += k
+    return z
+
+
+class _Entries:
+    """The entries of D per direction over one grid, assembled from the link values on first use.
+
+    ``entries[0][axis]``: {(p, q): (nf,) complex} of direction ``axis``;
+    ``entries[1][axis]``: {id(link): z} of its links to the foundation.
+    """
+
+    __slots__ = ("_system", "_omega", "_pos", "_values", "_done")
+
+    def __init__(self, system, omega, pos, values):
+        self._system, self._omega, self._pos, self._values = system, omega, pos, values
+        self._done = [None, None]
+
+    def axis(self, axis: int):
+        """(entries of D, foundation link values) of direction ``axis``, assembled once."""
+        found = self._done[axis]
+        if found is None:
+            found = self._done[axis] = self._assemble(axis)
+        return found
+
+    def _assemble(self, axis):
+        omega, nf = self._omega, self._omega.size
         Z, G = {}, {}
+        own = set()  # entries that are arrays made here (sums), safe to work on in place
 
         def add(key, z):
-            Z[key] = Z[key] + z if key in Z else z
+            if key not in Z:
+                Z[key] = z  # a link's value itself: never written to
+            elif key in own:
+                Z[key] += z
+            else:
+                Z[key] = Z[key] + z
+                if isinstance(Z[key], np.ndarray) and Z[key].dtype.kind == "c":
+                    own.add(key)
 
-        for link, a, b, k, c in links:
-            z = _z(k, c, omega, axis, nf)
+        for link, a, b, zs in self._values:
+            z = zs[axis]
             if a is not None:
                 add((a, a), z)
             if b is not None:
                 add((b, b), z)
             if a is not None and b is not None:
-                add((a, b), -z)
-                add((b, a), -z)
+                m = -z  # one array for both entries: the entries are only read
+                add((a, b), m)
+                add((b, a), m)
             if (a is None) != (b is None):
                 G[id(link)] = z  # the system keeps its links alive: ids are stable
-        for node, p in pos.items():
-            add((p, p), -w2 * system.masses[node])
+        w2 = omega * omega
+        masses = self._system.masses
+        for node, p in self._pos.items():
+            key = (p, p)
+            w2m = w2 * masses[node]
+            if key in own:
+                Z[key] -= w2m
+            else:
+                # z - w^2 m (a new array: a link's values are never written to)
+                Z[key] = Z[key] - w2m if key in Z else -w2m
         for key, z in Z.items():  # every entry a contiguous (nf,) complex array
-            if np.ndim(z) == 0:
+            if not isinstance(z, np.ndarray):
                 Z[key] = np.full(nf, z, dtype=complex)
-        axes.append(Z)
-        ground.append(G)
-    return axes, ground
+            elif z.dtype.kind != "c":
+                Z[key] = z.astype(complex)
+        return Z, G
+
+    def __getitem__(self, i):
+        if i not in (0, 1):
+            raise IndexError(i)
+        return _Side(self, i)
+
+    def __len__(self):
+        return 2
+
+    def __iter__(self):
+        return iter((_Side(self, 0), _Side(self, 1)))
 
 
-def _z(k, c, omega, axis, nf):
-    """k + i omega c of one direction: complex (nf,) array, or a number when constant and undamped."""
-    if k.ndim == 2:
-        kz = complex(k[axis, axis])
-    else:
-        kz = np.ascontiguousarray(k[:, axis, axis])
-    if c.ndim == 2:
-        cc = complex(c[axis, axis])
-        if cc == 0:
-            return kz
-        z = np.empty(nf, dtype=complex)
-        if cc.imag == 0:
-            np.multiply(omega, cc.real, out=z.imag)
-            z.real = 0.0
-        else:
-            z[...] = 1j * cc * omega
-    else:
-        z = 1j * omega * c[:, axis, axis]
-    z += kz
-    return z
+class _Side:
+    """``entries[0]`` (D's entries) or ``entries[1]`` (foundation link values), indexed by direction."""
+
+    __slots__ = ("_entries", "_i")
+
+    def __init__(self, entries, i):
+        self._entries, self._i = entries, i
+
+    def __getitem__(self, axis):
+        if axis not in (0, 1):
+            raise IndexError(axis)
+        return self._entries.axis(axis)[self._i]
+
+    def __len__(self):
+        return 2
+
+    def __iter__(self):
+        return iter((self[0], self[1]))
 
 
 def _direct_xy(system: System, omega: np.ndarray, in_idx, out_idx) -> "np.ndarray | None":
@@ -242,36 +373,52 @@ def _direct_xy(system: System, omega: np.ndarray, in_idx, out_idx) -> "np.ndarra
     if pos is None:
         return None
     nf = omega.size
+    if len(pos) == 2:
+        kernel = compiled.law_kernels(COMPILED_WORK * nf)
+        # also on a kept grid: the compiled solve gives the same bits whether or not the grid was seen before
+        if kernel is not None:
+            X = _compiled_pair(kernel, system, omega, pos, in_idx, out_idx)
+            if X is not None:
+                return X
     X = np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
     if nf > CACHE_POINTS[1]:
         for a in range(0, nf, BLOCK):
             ent = _entries(system, omega[a : a + BLOCK])
             if ent is None:
                 return None
-            _solve(ent[0], len(pos), in_idx, out_idx, X[a : a + BLOCK])
+            _solve(ent, len(pos), in_idx, out_idx, X[a : a + BLOCK], slice(None))
         return X
     ent = direction_entries(system, omega)
     if ent is None:
         return None
+    if nf <= BLOCK:
+        _solve(ent, len(pos), in_idx, out_idx, X, slice(None))
+        return X
     for a in range(0, nf, BLOCK):
-        _solve(
-            [{k: v[a : a + BLOCK] for k, v in Z.items()} for Z in ent[0]], len(pos), in_idx, out_idx, X[a : a + BLOCK]
-        )
+        _solve(ent, len(pos), in_idx, out_idx, X[a : a + BLOCK], slice(a, a + BLOCK))
     return X
 
 
-def _solve(axes, nn, in_idx, out_idx, X):
-    """Fill X (nf, nout, nin) from the per-direction entries of D."""
-    for axis, Z in enumerate(axes):
+def _solve(ent: _Entries, nn, in_idx, out_idx, X, part: slice):
+    """Fill X (nf, nout, nin) from the per-direction entries of D (their frequencies ``part``).
+
+    Only the directions of the asked DOFs are assembled, and for two free
+    nodes only the asked entries of the closed-form inverse are formed.
+    """
+    for axis in (0, 1):
         cols = [c for c, j in enumerate(in_idx) if j % 2 == axis]
         rows = [r for r, j in enumerate(out_idx) if j % 2 == axis]
         if not cols or not rows:
             continue
+        Z = ent.axis(axis)[0]
+        if part != slice(None):
+            Z = {k: v[part] for k, v in Z.items()}
         nf = X.shape[0]
-        zero = np.zeros(nf, dtype=complex)
         if nn == 2:
-            wanted = sorted({(out_idx[r] // 2, in_idx[col] // 2) for r in rows for col in cols})
-            inv = _inverse_2x2({key: Z.get(key, zero) for key in ((0, 0), (0, 1), (1, 0), (1, 1))}, wanted)
+            wanted = {(out_idx[r] // 2, in_idx[col] // 2) for r in rows for col in cols}
+            E = {key: Z[key] if key in Z else np.zeros(nf, dtype=complex) for key in ((0, 0), (0, 1), (1, 0), (1, 1))}
+            # one formula whatever else is asked: an entry has the same bits alone or with others
+            inv = _inverse_2x2(E, sorted(wanted))
             for r in rows:
                 for col in cols:
                     X[:, r, col] = inv[(out_idx[r] // 2, in_idx[col] // 2)]
@@ -282,3 +429,164 @@ def _solve(axes, nn, in_idx, out_idx, X):
             X[:, np.array(rows)[:, None], np.array(cols)[None, :]] = dense_direct(
                 Dn, [in_idx[col] // 2 for col in cols], [out_idx[r] // 2 for r in rows]
             )
+
+
+
+def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_idx) -> "np.ndarray | None":
+    """The direct solve by the compiled law kernel (:mod:`rbh.analysis._numba_laws`), or None where it does
+    not apply: two free nodes, constant diagonal links but one, a shear pad or thin-layer bushing of a
+    fractional Zener material without damping coefficient."""
+    types = _law_types()
+    law_link, constants = None, []
+    for link in system.links:
+        if link.is_constant:
+            constants.append(link)
+            continue
+        fn = link.stiffness._function
+        if law_link is not None or type(fn) is not types["stiffness"]:
+            return None  # the usual refusal first: a table, a sum, a second frequency-dependent link
+        if not link.damping.is_constant or any(v for row in link.damping.constant.tolist() for v in row):
+            return None
+        layer = fn.layer
+        if type(layer) is types["shear-pad"]:
+            geometry, geo = 0, [layer.area / layer.thickness]
+        elif type(layer) is types["bushing"] and layer.law == "thin-layer":
+            geometry, geo = 1, [layer.inner_radius + layer.thickness / 2, layer.thickness, layer.length]
+        else:
+            return None
+        m = layer.material
+        if type(m) is not types["zener"]:
+            return None
+        law_link = (link, geometry, np.array(geo, dtype=float), m)
+    if law_link is None:
+        return None
+    for i, lk in enumerate(constants):
+        k, c = lk.stiffness.constant, lk.damping.constant
+        if k[0, 1] != 0 or k[1, 0] != 0 or c[0, 1] != 0 or c[1, 0] != 0:
+            return None
+        constants[i] = (lk, k, c)
+    link, geometry, geo, m = law_link
+    nf = omega.size
+    w = np.ascontiguousarray(omega, dtype=float)
+    keys = ((0, 0), (0, 1), (1, 0), (1, 1))
+    X = np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
+    plans = []
+    for axis in (0, 1):
+        cols = [c for c, j in enumerate(in_idx) if j % 2 == axis]
+        rows = [r for r, j in enumerate(out_idx) if j % 2 == axis]
+        if not cols or not rows:
+            continue
+        # the entries' constant parts on Python numbers (a handful of values: array calls would cost more)
+        kappa, gamma, mu, sign = [0j] * 4, [0j] * 4, [0.0] * 4, [0.0] * 4
+        for lk, k, c in constants:
+            kz, cz = complex(k[axis, axis]), complex(c[axis, axis])
+            for e, sg in _touched(pos.get(lk.a), pos.get(lk.b), keys):
+                kappa[e] += sg * kz
+                gamma[e] += sg * cz
+        for e, sg in _touched(pos.get(link.a), pos.get(link.b), keys):
+            sign[e] += sg
+        for node, p in pos.items():
+            mu[keys.index((p, p))] = system.masses[node]
+        pairs = [(r, col, keys.index((out_idx[r] // 2, in_idx[col] // 2))) for r in rows for col in cols]
+        wanted = sorted({e for _, _, e in pairs})
+        column = {e: j for j, e in enumerate(wanted)}
+        kg, ms = np.array([kappa, gamma]), np.array([mu, sign])  # rows of C arrays: contiguous, as the kernel wants
+        consts = (kg[0], kg[1], ms[0], ms[1], np.array(wanted, dtype=np.int64))
+        plans.append((consts, [(r, col, column[e]) for r, col, e in pairs]))
+    # r = (omega tau)^alpha by numpy's vectorised log and exp (as FractionalZener._modulus), the rest compiled
+    r = np.abs(w)
+    r *= m.tau * 10.0 ** m.log10_shift()
+    if m.alpha != 1:
+        if nf and r.min() > 0:
+            np.log(r, out=r)
+        else:
+            with np.errstate(divide="ignore"):  # ln 0 = -inf gives r = 0 at rest
+                np.log(r, out=r)
+        r *= m.alpha
+        np.exp(r, out=r)
+    law = np.array([m.E_0, m.E_inf, math.cos(0.5 * math.pi * m.alpha), math.sin(0.5 * math.pi * m.alpha)])
+    elastic, nu_or_k = (0, float(m.nu)) if m.nu is not None else (1, float(m.bulk_modulus))
+    nb = min(nf, COMPILED_BLOCK)
+    G, GK, mu2, y, m2y = np.empty((5, nb), dtype=complex)  # contiguous rows
+    keep = CACHE_POINTS[0] <= nf <= CACHE_POINTS[1] and bool(plans)
+    z = np.empty(nf if keep else nb, dtype=complex)  # the layer's k*: kept with the grid's entries
+    direct_out = nb == nf and len(plans) == 1 and X.shape[1:] == (1, 1)  # one pair: written straight into X
+    outs = [X.reshape(nf, 1) if direct_out else np.empty((nb, plan[0][4].size), dtype=complex) for plan in plans]
+    for a in range(0, nf, nb):
+        n = min(nb, nf - a)
+        if not kernel.moduli_mu(r[a : a + n], law, elastic, nu_or_k, geometry, geo, G, GK, mu2, y, m2y):
+            return None  # an argument outside the compiled formulas: the numpy path
+        e = np.exp(m2y[:n]) if geometry == 1 else m2y[:n]
+        for ((kappa, gamma, mu, sign, wanted), pairs), out in zip(plans, outs):
+            zs = z[a : a + n] if keep else z[:n]
+            kernel.layer_pair(
+                w[a : a + n], geometry, geo, G[:n], GK[:n], mu2[:n], y[:n], e, zs, kappa, gamma, mu, sign, wanted, out
+            )
+            if not direct_out:
+                for rr, col, j in pairs:
+                    X[a : a + n, rr, col] = out[:n, j]
+    if keep:
+        # as the numpy path: the grid's link values kept, so that another output, kind or a transmissibility
+        # on this grid does not evaluate the law again
+        # (the constant links' values are made when the entries are first read: most calls never do)
+        values = [(lk, pos.get(lk.a), pos.get(lk.b), (z, z) if lk is link else None) for lk in system.links]
+        system.cache["frf-direction-entries"] = (w.tobytes(), _LateEntries(system, w, pos, values))
+    return X
+
+
+class _LateEntries:
+    """:class:`_Entries` of a grid solved by the compiled kernel: the layer's values kept, the constant links'
+    values (``None`` in ``values``) made on first use."""
+
+    __slots__ = ("_system", "_omega", "_pos", "_values", "_entries")
+
+    def __init__(self, system, omega, pos, values):
+        self._system, self._omega, self._pos, self._values = system, omega, pos, values
+        self._entries = None
+
+    def _made(self) -> _Entries:
+        if self._entries is None:
+            w, values = self._omega, []
+            for lk, a, b, zs in self._values:
+                if zs is None:
+                    k, c = lk.stiffness.diagonal_values(w), lk.damping.diagonal_values(w)
+                    zx = _z(k[0], c[0], w)
+                    zs = (zx, zx if _same(k[0], k[1]) and _same(c[0], c[1]) else _z(k[1], c[1], w))
+                values.append((lk, a, b, zs))
+            self._entries = _Entries(self._system, w, self._pos, values)
+        return self._entries
+
+    def axis(self, axis: int):
+        return self._made().axis(axis)
+
+    def __getitem__(self, i):
+        return self._made()[i]
+
+    def __len__(self):
+        return 2
+
+    def __iter__(self):
+        return iter(self._made())
+
+
+def _touched(a, b, keys):
+    """(entry, sign) of D that a link between nodes a and b (None: the foundation) enters."""
+    for p, q, sg in ((a, a, 1.0), (b, b, 1.0), (a, b, -1.0), (b, a, -1.0)):
+        if p is not None and q is not None:
+            yield keys.index((p, q)), sg
+
+
+_LAW_TYPES: dict = {}
+
+
+def _law_types() -> dict:
+    """The classes the compiled law kernel knows, imported once (here, not at module level: no import cycle)."""
+    if not _LAW_TYPES:
+        from ..material_laws import FractionalZener
+        from ..support.bushing import Bushing
+        from ..support.layer import _LayerStiffness
+        from ..support.shear_pad import ShearPad
+
+        _LAW_TYPES.update(stiffness=_LayerStiffness, bushing=Bushing, zener=FractionalZener)
+        _LAW_TYPES["shear-pad"] = ShearPad
+    return _LAW_TYPES
