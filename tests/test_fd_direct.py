@@ -57,7 +57,12 @@ SUPPORTS = {
         "thickness": "2 mm",
         "area": "5408 mm^2",
     },
-    "Zener shear pad": {"type": "shear-pad", "material": "pu-shore-90a-typical", "thickness": "2 mm", "area": "5408 mm^2"},
+    "Zener shear pad": {
+        "type": "shear-pad",
+        "material": "pu-shore-90a-typical",
+        "thickness": "2 mm",
+        "area": "5408 mm^2",
+    },
     "compression pad (x != y)": {
         "type": "compression-pad",
         "material": "pu-shore-90a-typical",

@@ -431,31 +431,27 @@ def _solve(ent: _Entries, nn, in_idx, out_idx, X, part: slice):
             )
 
 
-
 def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_idx) -> "np.ndarray | None":
     """The direct solve by the compiled law kernel (:mod:`rbh.analysis._numba_laws`), or None where it does
     not apply: two free nodes, constant diagonal links but one, a shear pad or thin-layer bushing of a
     fractional Zener material without damping coefficient."""
-    types = _law_types()
+    from ..material_laws import FractionalZener
+
     law_link, constants = None, []
     for link in system.links:
         if link.is_constant:
             constants.append(link)
             continue
-        fn = link.stiffness._function
-        if law_link is not None or type(fn) is not types["stiffness"]:
+        spec = getattr(link.stiffness._function, "law_kernel", None)
+        if law_link is not None or spec is None:
             return None  # the usual refusal first: a table, a sum, a second frequency-dependent link
         if not link.damping.is_constant or any(v for row in link.damping.constant.tolist() for v in row):
             return None
-        layer = fn.layer
-        if type(layer) is types["shear-pad"]:
-            geometry, geo = 0, [layer.area / layer.thickness]
-        elif type(layer) is types["bushing"] and layer.law == "thin-layer":
-            geometry, geo = 1, [layer.inner_radius + layer.thickness / 2, layer.thickness, layer.length]
-        else:
+        spec = spec()
+        if spec is None:
             return None
-        m = layer.material
-        if type(m) is not types["zener"]:
+        geometry, geo, m = spec
+        if type(m) is not FractionalZener:
             return None
         law_link = (link, geometry, np.array(geo, dtype=float), m)
     if law_link is None:
@@ -574,19 +570,3 @@ def _touched(a, b, keys):
     for p, q, sg in ((a, a, 1.0), (b, b, 1.0), (a, b, -1.0), (b, a, -1.0)):
         if p is not None and q is not None:
             yield keys.index((p, q)), sg
-
-
-_LAW_TYPES: dict = {}
-
-
-def _law_types() -> dict:
-    """The classes the compiled law kernel knows, imported once (here, not at module level: no import cycle)."""
-    if not _LAW_TYPES:
-        from ..material_laws import FractionalZener
-        from ..support.bushing import Bushing
-        from ..support.layer import _LayerStiffness
-        from ..support.shear_pad import ShearPad
-
-        _LAW_TYPES.update(stiffness=_LayerStiffness, bushing=Bushing, zener=FractionalZener)
-        _LAW_TYPES["shear-pad"] = ShearPad
-    return _LAW_TYPES

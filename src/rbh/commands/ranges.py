@@ -39,6 +39,10 @@ def parse_range(text, option: str, dimension: str, *, positive=False, nonnegativ
     return lo, hi
 
 
+#: Speeds of an unbalance response from low to high, by default (rbh unbalance, rbh sweep --outputs unbalance).
+SPEED_POINTS = 601
+
+
 def parse_speed_range(text, option: str, *, allow_zero: bool = False, allow_equal: bool = False) -> tuple[float, float]:
     """``"1450:1550 rpm"`` -> (24.1667, 25.8333) rev/s."""
     expected = "a speed range LOW:HIGH, e.g. '1450:1550 rpm'"

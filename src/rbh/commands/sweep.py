@@ -6,7 +6,7 @@ import json
 
 from ..errors import InputError
 from .common import add_config_arguments, add_deprecated_option, check_output_path, emit
-from .unbalance import DEFAULT_POINTS
+from .ranges import SPEED_POINTS as DEFAULT_POINTS
 
 
 def add_parser(sub):

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from ..errors import InputError
 from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths
-from .ranges import parse_speed_range
+from .ranges import SPEED_POINTS, parse_speed_range
 
-DEFAULT_POINTS = 601
+DEFAULT_POINTS = SPEED_POINTS
 
 
 def add_parser(sub):

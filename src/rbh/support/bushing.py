@@ -239,6 +239,12 @@ class Bushing(Layer):
     allowable_strain: float = DEFAULT_ALLOWABLE_STRAIN
     kind = "bushing"
 
+    def law_kernel(self):
+        """Geometry code 1 and (mean radius, thickness, length) for the thin-layer law; None for the others."""
+        if self.law != "thin-layer":
+            return None
+        return 1, [self.inner_radius + self.thickness / 2, self.thickness, self.length], self.material
+
     def __post_init__(self):
         if self.law not in LAWS:
             raise InputError("support.law", self.law, "one of " + ", ".join(map(repr, LAWS)))

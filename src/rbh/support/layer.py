@@ -84,6 +84,11 @@ class _LayerStiffness:
         """(k*_x, k*_y), each (nf,) complex: the law evaluated once per frequency, no 2x2 arrays."""
         return self.layer.diagonal_stiffness(omega)
 
+    def law_kernel(self):
+        """(geometry code, geometry values, material) for the compiled law kernel
+        (:mod:`rbh.analysis._numba_laws`), or None where it has no formula for this layer."""
+        return self.layer.law_kernel()
+
 
 class Layer:
     """Mixin of the layer supports (each a frozen dataclass).
@@ -96,6 +101,14 @@ class Layer:
 
     fixed = False
     kind = "layer"
+
+    def law_kernel(self):
+        """(geometry code, geometry values, material) of the compiled law kernel, or None: this layer has none.
+
+        The analyses ask for it through the link's stiffness (they do not know the components); a layer
+        whose isotropic stiffness the kernel evaluates overrides it.
+        """
+        return None
 
     # -- to implement ------------------------------------------------------
     def stiffness_from_moduli(self, moduli) -> np.ndarray:  # pragma: no cover - abstract

@@ -105,6 +105,10 @@ class ShearPad(Layer):
     allowable_strain: float = DEFAULT_ALLOWABLE_STRAIN
     kind = "shear-pad"
 
+    def law_kernel(self):
+        """Geometry code 0 and A / t: k* = G*(omega) A / t (:mod:`rbh.analysis._numba_laws`)."""
+        return 0, [self.area / self.thickness], self.material
+
     def __post_init__(self):
         if self.material is None:
             if self.E is None or self.nu is None:
