@@ -261,3 +261,28 @@ def test_iterated_modes_closed_form_single_dof():
     assert res["ok"].all()
     np.testing.assert_allclose(res["f_n_hz"][:, 0], np.sqrt(k / m) / (2 * np.pi), rtol=1e-13)
     np.testing.assert_allclose(res["zeta"][:, 0], eta / 2, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "values, unit",
+    [
+        (["5 kN", "6 kN"], "N"),
+        (["2 mm"], "m"),
+        (["60 MPa"], "Pa"),
+        (["1e8 N/m"], "N/m"),
+        (["1000 N*s/m"], "N*s/m"),
+        (["1200 kg/m^3"], "kg/m^3"),
+        (["5 mm^2"], "m^2"),
+    ],
+)
+def test_the_si_unit_of_a_varied_key_is_named_whatever_order_pint_prints_dimensions_in(values, unit):
+    """load.Q in kN used to be labelled "kg * m / s ** 2" (pint prints [mass] * [length] / [time] ** 2)."""
+    from rbh.study.values import parse_values
+
+    coords, _, got = parse_values("key", values)
+    assert got == unit
+    assert coords[0] == pytest.approx(
+        float(values[0].split()[0])
+        * {"kN": 1e3, "mm": 1e-3, "MPa": 1e6}.get(values[0].split()[1], 1e-6 if values[0].endswith("mm^2") else 1.0),
+        rel=1e-15,
+    )

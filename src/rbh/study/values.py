@@ -15,18 +15,19 @@ __all__ = ["has_bare_numbers", "parse_values", "unit_of_existing"]
 _ANGLE_WORDS = ("rad", "deg", "rev", "rpm", "rps", "turn", "cycle", "Hz", "hertz", "arcmin", "arcsec")
 
 #: SI symbol of common pint dimensionalities (for the units attribute of a coordinate).
+#: SI symbols by dimension (base dimension -> exponent), whatever order pint prints the dimensions in.
 _SI_SYMBOL = {
-    "": "1",
-    "[length]": "m",
-    "[length] ** 2": "m^2",
-    "[mass]": "kg",
-    "[temperature]": "K",
-    "[time]": "s",
-    "[mass] / [length] / [time] ** 2": "Pa",
-    "[length] * [mass] / [time] ** 2": "N",
-    "[mass] / [time] ** 2": "N/m",
-    "[mass] / [time]": "N*s/m",
-    "[mass] / [length] ** 3": "kg/m^3",
+    frozenset(): "1",
+    frozenset({("[length]", 1)}): "m",
+    frozenset({("[length]", 2)}): "m^2",
+    frozenset({("[mass]", 1)}): "kg",
+    frozenset({("[temperature]", 1)}): "K",
+    frozenset({("[time]", 1)}): "s",
+    frozenset({("[mass]", 1), ("[length]", -1), ("[time]", -2)}): "Pa",
+    frozenset({("[mass]", 1), ("[length]", 1), ("[time]", -2)}): "N",
+    frozenset({("[mass]", 1), ("[time]", -2)}): "N/m",
+    frozenset({("[mass]", 1), ("[time]", -1)}): "N*s/m",
+    frozenset({("[mass]", 1), ("[length]", -3)}): "kg/m^3",
 }
 
 
@@ -45,8 +46,7 @@ def _quantity(text: str, key: str):
 def _si(q) -> tuple[float, str]:
     """SI value and SI unit symbol of a pint quantity (offset temperatures to K)."""
     base = q.to_base_units()
-    dim = str(base.dimensionality)
-    dim = "" if dim == "dimensionless" else dim
+    dim = frozenset((k, v) for k, v in dict(base.dimensionality).items() if v)
     return float(base.magnitude), _SI_SYMBOL.get(dim, f"{base.units:~}")
 
 
