@@ -46,6 +46,7 @@ from scipy.integrate import solve_ivp
 
 from ..errors import InputError
 from .hbm import HarmonicBalance
+from .integrator import integrate_piecewise
 
 __all__ = ["METHODS", "ShootingResult", "shoot"]
 
@@ -253,11 +254,28 @@ def shoot(
 
     atol_state = atol[: 2 * n]
 
+    gap_one = None
+    if k:
+
+        def gap_one(t, q):
+            return np.asarray(gaps(q[None, :], np.array([w0 * t])))[0]
+
     def one_period(y0):
         """The state after one period, the monodromy (variational equations or Magnus steps), the events."""
         if method == "magnus":
-            z, count, segments = across_contacts(rhs_state, np.array(y0, dtype=float), atol_state, True)
-            return z, _magnus_on_orbit(hb, segments, T, w0, steps, Minv), count
+            run = integrate_piecewise(
+                rhs_state,
+                0.0,
+                T,
+                y0,
+                rtol=rtol,
+                atol=atol_state,
+                gaps=gap_one,
+                gap_tol=1e-9 * x_s,
+                max_events=MAX_EVENTS,
+                dense=True,
+            )
+            return run.y, _magnus_on_orbit(hb, run.segments, T, w0, steps, Minv), run.events
         z, count, _ = across_contacts(rhs, np.concatenate([y0, np.eye(2 * n).reshape(-1)]), atol, False)
         return z[: 2 * n], z[2 * n :].reshape(2 * n, 2 * n), count
 

@@ -1,0 +1,366 @@
+"""An embedded Runge-Kutta loop for one small second-order ODE, restarted at sign changes of contact gaps.
+
+The shooting (:mod:`rbh.nonlinear.shooting`) integrates the 2n-state
+equations of motion over one period a dozen times per stability run, with
+a right-hand side of a few tens of microseconds.  scipy's ``solve_ivp``
+costs about as much again per call in its own machinery (wrappers, event
+objects, dense-output objects, the initial-step selection at every restart
+after a contact change), so this module runs the same scheme without it:
+
+* Dormand and Prince's 8(5,3) pair (the coefficients of scipy's DOP853, read
+  from scipy; Hairer, Norsett, Wanner, *Solving Ordinary Differential
+  Equations I*, 2nd ed., Springer 1993, II.5 and II.10), with the same
+  error norm and step-size controller as scipy's ``DOP853``;
+* contact changes: after every accepted step the gaps are evaluated at its
+  end; where one changed sign, its root in the step is located on the
+  quintic Hermite interpolant of the displacement (values, velocities and
+  accelerations at both ends: error O(h^6)), and the step is *taken again*
+  from its start to that root, so that no accepted step straddles the kink
+  of the contact law and the state at the change is the integrator's own,
+  not an interpolated one;
+* dense output of the displacement on each smooth segment between contact
+  changes by the same quintic Hermite pieces (for the Magnus monodromy on
+  the integrated orbit).
+
+The state is ``y = [q, v]`` with ``q' = v`` (``n`` displacements); the
+right-hand side returns ``[v, a]``.  The module is tested against
+``solve_ivp`` (DOP853, rtol 1e-10) on the bearing orbit with its contact
+changes and against the closed-form response of a forced linear oscillator.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate._ivp import dop853_coefficients as _dop
+from scipy.optimize import brentq
+
+__all__ = ["HermiteDense", "PiecewiseRun", "integrate_piecewise"]
+
+_S = _dop.N_STAGES  # 12 stages; the 13th is the right-hand side at the step's end (first same as last)
+_A = _dop.A[:_S, :_S]
+_B = _dop.B
+_C = _dop.C[:_S]
+_E3 = _dop.E3
+_E5 = _dop.E5
+
+#: step-size controller of scipy's DOP853 (Hairer's): safety factor, bounds of the change per step
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
+_EXPONENT = -1.0 / 8.0  # the error estimate is of order 7
+
+#: largest number of attempted steps of one integration (a runaway step-size collapse is an error, not a hang)
+MAX_STEPS = 200_000
+
+
+class HermiteDense:
+    """Displacement ``q(t)`` on one smooth segment: quintic Hermite pieces between the accepted steps.
+
+    Parameters
+    ----------
+    t : ndarray (k + 1,)
+        Step ends, increasing.
+    q, v, a : ndarray (k + 1, n)
+        Displacement, velocity and acceleration there.
+
+    ``self(t)`` returns ``q`` at the times ``t (N,)`` as an (n, N) array
+    (the layout of scipy's dense output, so that callers can use either).
+    """
+
+    def __init__(self, t, q, v, a):
+        self.t = np.asarray(t, dtype=float)
+        self.q, self.v, self.a = (np.asarray(x, dtype=float) for x in (q, v, a))
+
+    def __call__(self, t) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        i = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 2)
+        h = (self.t[i + 1] - self.t[i])[:, None]
+        return _hermite(
+            ((t - self.t[i])[:, None] / h),
+            h,
+            self.q[i],
+            self.v[i],
+            self.a[i],
+            self.q[i + 1],
+            self.v[i + 1],
+            self.a[i + 1],
+        ).T
+
+
+def _hermite(s, h, q0, v0, a0, q1, v1, a1):
+    """Quintic Hermite interpolant at the fractions ``s`` of a step ``h``: exact for polynomials of degree 5."""
+    s2 = s * s
+    s3 = s2 * s
+    s4 = s3 * s
+    s5 = s4 * s
+    h00 = 1 - 10 * s3 + 15 * s4 - 6 * s5
+    h10 = s - 6 * s3 + 8 * s4 - 3 * s5
+    h20 = 0.5 * (s2 - 3 * s3 + 3 * s4 - s5)
+    h21 = 0.5 * (s3 - 2 * s4 + s5)
+    h11 = -4 * s3 + 7 * s4 - 3 * s5
+    h01 = 10 * s3 - 15 * s4 + 6 * s5
+    return h00 * q0 + h01 * q1 + h * (h10 * v0 + h11 * v1) + h * h * (h20 * a0 + h21 * a1)
+
+
+@dataclass(frozen=True)
+class PiecewiseRun:
+    """Result of :func:`integrate_piecewise`.
+
+    Attributes
+    ----------
+    y : ndarray (2n,)
+        State at the end time.
+    events : int
+        Contact changes located (restarts).
+    segments : list of (t_a, t_b, HermiteDense)
+        The smooth pieces between contact changes, in time order (with
+        ``dense``; else empty).
+    nfev : int
+        Right-hand-side evaluations.
+    steps : int
+        Accepted steps (the re-taken steps to the contact changes included).
+    rejected : int
+        Rejected steps.
+    """
+
+    y: np.ndarray
+    events: int
+    segments: list
+    nfev: int
+    steps: int
+    rejected: int
+
+
+def _error_norm(K, h, scale):
+    """Hairer's DOP853 error norm (scipy's): the 5th-order estimate damped by the 3rd-order one."""
+    e5 = (_E5 @ K) / scale
+    e3 = (_E3 @ K) / scale
+    n5, n3 = float(e5 @ e5), float(e3 @ e3)
+    if n5 == 0.0 and n3 == 0.0:
+        return 0.0
+    return abs(h) * n5 / np.sqrt((n5 + 0.01 * n3) * scale.size)
+
+
+def integrate_piecewise(
+    fun,
+    t0: float,
+    t1: float,
+    y0: np.ndarray,
+    *,
+    rtol: float,
+    atol,
+    gaps=None,
+    gap_tol: float = 0.0,
+    max_events: int = 400,
+    dense: bool = False,
+    h0: float | None = None,
+    step_memory: dict | None = None,
+) -> PiecewiseRun:
+    """Integrate ``y' = fun(t, y)``, ``y = [q, v]``, from ``t0`` to ``t1`` with restarts at gap sign changes.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(t, y (2n,)) -> (2n,)`` with ``[v, a]``: the first half of the
+        state is the displacement, whose derivative is the second half.
+    rtol, atol : float, float or ndarray (2n,)
+        Tolerances of the error control (as scipy's ``DOP853``).
+    gaps : callable, optional
+        ``gaps(t, q (n,)) -> (k,)``: a sign change of one of them is a
+        contact change (the law is not smooth there).
+    gap_tol : float
+        Gaps within this of zero at a located change change side with it
+        (e.g. pairs symmetric about the load line).
+    max_events : int
+        Contact changes located before the rest is integrated without
+        events.
+    dense : bool
+        Keep the displacement's dense output per smooth segment.
+    h0 : float, optional
+        First trial step (default a 64th of the interval, or the remembered
+        step of the starting contact state).
+    step_memory : dict, optional
+        The last accepted step size per contact state (the sides of the
+        gaps), updated in place: after a contact change the step starts from
+        the one last accepted in the state entered (the contact stiffness
+        changes the time scale several-fold), and a caller integrating the
+        same orbit again (shooting) passes the same dict.
+
+    Raises
+    ------
+    RuntimeError
+        The step size collapses (a non-finite right-hand side or more than
+        :data:`MAX_STEPS` attempts).
+    """
+    y = np.array(y0, dtype=float)
+    d = y.size
+    n = d // 2
+    atol = np.broadcast_to(np.asarray(atol, dtype=float), (d,))
+    span = t1 - t0
+    t = float(t0)
+    h = float(h0) if h0 else span / 64.0
+    K = np.empty((_S + 1, d))
+    f = np.asarray(fun(t, y), dtype=float)
+    nfev, steps, rejected, events = 1, 0, 0, 0
+    k = 0
+    side = np.zeros(0, dtype=bool)
+    if gaps is not None:
+        g = np.asarray(gaps(t, y[:n]), dtype=float)
+        k = g.size
+        # the side of each gap: a change is the end of a step on the other side
+        side = g >= 0
+    memory = {} if step_memory is None else step_memory
+    if not h0 and side.tobytes() in memory:
+        h = min(memory[side.tobytes()], span)
+    segments = []
+    seg_t, seg_q, seg_v, seg_a = [t], [y[:n].copy()], [y[n:].copy()], [f[n:].copy()]
+    t_end_tol = 1e-14 * abs(span)
+    rejected_last = False
+    target = None  # the end of a step re-taken to a located contact change
+    h_keep, pending = h, -1  # the free step size to go on with after it, and the gap that changes there
+    # the start of the last step to a first guess of a change and its gap there (a secant if it falls short)
+    t_short, g_short = math.nan, 0.0
+
+    while True:
+        if steps + rejected > MAX_STEPS:
+            raise RuntimeError(f"integration: more than {MAX_STEPS} steps from t = {t0:g} to {t1:g}")
+        h = target - t if target is not None else min(h, t1 - t)
+        # one DOP853 step
+        K[0] = f
+        for s in range(1, _S):
+            K[s] = fun(t + _C[s] * h, y + h * (_A[s, :s] @ K[:s]))
+        y_new = y + h * (_B @ K[:_S])
+        f_new = np.asarray(fun(t + h, y_new), dtype=float)
+        K[_S] = f_new
+        nfev += _S
+        scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
+        err = _error_norm(K, h, scale)
+        if not np.isfinite(err):
+            raise RuntimeError(f"integration: non-finite state at t = {t + h:g}")
+        free = target is None
+
+        # a contact change inside the step: its time from the interpolant of the step (accurate when the step
+        # is accepted, a first guess when it is rejected, which near a change is mostly because of the kink)
+        change = None
+        if k and free and events < max_events:
+            change = _first_change(gaps, side, t, h, y, f, y_new, f_new, n)
+
+        if err > 1.0:
+            rejected += 1
+            target = None
+            if change is not None and change[0] * h > t_end_tol:
+                # try the step to the change's first guess; the step size after it: this one's
+                target, h_keep, pending = t + change[0] * h, h, change[1]
+                t_short, g_short = t, float(np.asarray(gaps(t, y[:n]), dtype=float)[pending])
+                continue
+            h *= max(_MIN_FACTOR, _SAFETY * err**_EXPONENT)
+            rejected_last = True
+            if abs(h) < 1e-15 * abs(span):
+                raise RuntimeError(f"integration: step size collapsed at t = {t:g}")
+            continue
+        if change is not None:
+            if change[0] * h > t_end_tol:
+                # take the step again, to the change: no accepted step straddles the kink of the law
+                target, h_keep, pending = t + change[0] * h, h, change[1]
+                continue
+            # the change is at the step's start: only the side changes, and the step is taken again
+            _flip(side, gaps, t, y[:n], change[1], gap_tol)
+            events += 1
+            _close(segments, seg_t, seg_q, seg_v, seg_a, dense)
+            seg_t, seg_q, seg_v, seg_a = [t], [y[:n].copy()], [y[n:].copy()], [f[n:].copy()]
+            continue
+        # accept
+        steps += 1
+        if free:
+            memory[side.tobytes()] = h
+        t, y, f = t + h, y_new, f_new
+        if dense:
+            seg_t.append(t)
+            seg_q.append(y[:n].copy())
+            seg_v.append(y[n:].copy())
+            seg_a.append(f[n:].copy())
+        if not free:
+            t_prev, target, h = t - h, None, h_keep
+            g_end = float(np.asarray(gaps(t, y[:n]), dtype=float)[pending])
+            if (g_end >= 0) != side[pending] or abs(g_end) <= gap_tol:
+                # arrived at the change: its gap (and any that change with it) on the other side
+                _flip(side, gaps, t, y[:n], pending, gap_tol)
+                events += 1
+                _close(segments, seg_t, seg_q, seg_v, seg_a, dense)
+                seg_t, seg_q, seg_v, seg_a = [t], [y[:n].copy()], [y[n:].copy()], [f[n:].copy()]
+                h = min(h_keep, memory.get(side.tobytes(), h_keep))
+            elif t_prev == t_short:
+                # short of it (a first guess from a rejected step): a secant step on the gap, rather than a
+                # free step that straddles the kink and is rejected again; a change within a millionth of
+                # the step is taken as arrived (what a step straddles of it then is negligible)
+                slope = (g_end - g_short) / (t - t_short)
+                dt = -g_end / slope if slope != 0.0 else math.inf
+                if 0.0 <= dt <= 1e-6 * h_keep:
+                    _flip(side, gaps, t, y[:n], pending, gap_tol)
+                    events += 1
+                    _close(segments, seg_t, seg_q, seg_v, seg_a, dense)
+                    seg_t, seg_q, seg_v, seg_a = [t], [y[:n].copy()], [y[n:].copy()], [f[n:].copy()]
+                    h = min(h_keep, memory.get(side.tobytes(), h_keep))
+                elif 0.0 < dt < min(h_keep, t1 - t):
+                    target, t_short, g_short = t + dt, t, g_end
+            rejected_last = False
+            if t1 - t <= t_end_tol:
+                break
+            continue
+        if t1 - t <= t_end_tol:
+            break
+        factor = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR, _SAFETY * err**_EXPONENT)
+        if rejected_last:
+            factor = min(1.0, factor)
+        rejected_last = False
+        h *= factor
+    _close(segments, seg_t, seg_q, seg_v, seg_a, dense)
+    return PiecewiseRun(y, events, segments, nfev, steps, rejected)
+
+
+def _first_change(gaps, side, t, h, y, f, y_new, f_new, n):
+    """(fraction of the step, gap index) of the first gap sign change in a step, or None.
+
+    A gap whose side is already different at the step's start (it sat on its
+    root at the last change and went back) has no crossing inside the step:
+    only its side is corrected.
+    """
+    g_new = np.asarray(gaps(t + h, y_new[:n]), dtype=float)
+    changed = np.flatnonzero((g_new >= 0) != side)
+    if not changed.size:
+        return None
+    q0, v0, a0 = y[:n], y[n:], f[n:]
+    q1, v1, a1 = y_new[:n], y_new[n:], f_new[n:]
+    g_old = np.asarray(gaps(t, q0), dtype=float)
+    best = None
+    for j in changed:
+        if (g_old[j] >= 0) == (g_new[j] >= 0):
+            side[j] = not side[j]
+            continue
+        if g_old[j] == 0.0:
+            s_root = 0.0
+        else:
+
+            def gj(s, j=j):
+                return float(np.asarray(gaps(t + s * h, _hermite(s, h, q0, v0, a0, q1, v1, a1)), dtype=float)[j])
+
+            s_root = brentq(gj, 0.0, 1.0, xtol=1e-13, rtol=4 * np.finfo(float).eps)
+        if best is None or s_root < best[0]:
+            best = (s_root, int(j))
+    return best
+
+
+def _flip(side, gaps, t, q, j, gap_tol):
+    """Gap ``j``, and any gap within ``gap_tol`` of zero with it, changed side."""
+    side[j] = not side[j]
+    if gap_tol > 0:
+        g = np.asarray(gaps(t, q), dtype=float)
+        for jj in np.flatnonzero(np.abs(g) <= gap_tol):
+            if jj != j:
+                side[jj] = not side[jj]
+
+
+def _close(segments, seg_t, seg_q, seg_v, seg_a, dense):
+    if dense and len(seg_t) > 1:
+        segments.append((seg_t[0], seg_t[-1], HermiteDense(seg_t, seg_q, seg_v, seg_a)))
