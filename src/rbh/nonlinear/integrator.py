@@ -45,6 +45,9 @@ _B = _dop.B
 _C = _dop.C[:_S]
 _E3 = _dop.E3
 _E5 = _dop.E5
+# per stage: its row of A and its node as Python floats (numpy scalars cost more per operation)
+_ROWS = [np.ascontiguousarray(_A[s, :s]) for s in range(_S)]
+_NODES = [float(c) for c in _C]
 
 #: step-size controller of scipy's DOP853 (Hairer's): safety factor, bounds of the change per step
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
@@ -155,7 +158,6 @@ def integrate_piecewise(
     max_events: int = 400,
     dense: bool = False,
     h0: float | None = None,
-    step_memory: dict | None = None,
 ) -> PiecewiseRun:
     """Integrate ``y' = fun(t, y)``, ``y = [q, v]``, from ``t0`` to ``t1`` with restarts at gap sign changes.
 
@@ -178,14 +180,7 @@ def integrate_piecewise(
     dense : bool
         Keep the displacement's dense output per smooth segment.
     h0 : float, optional
-        First trial step (default a 64th of the interval, or the remembered
-        step of the starting contact state).
-    step_memory : dict, optional
-        The last accepted step size per contact state (the sides of the
-        gaps), updated in place: after a contact change the step starts from
-        the one last accepted in the state entered (the contact stiffness
-        changes the time scale several-fold), and a caller integrating the
-        same orbit again (shooting) passes the same dict.
+        First trial step (default a 64th of the interval).
 
     Raises
     ------
@@ -210,26 +205,35 @@ def integrate_piecewise(
         k = g.size
         # the side of each gap: a change is the end of a step on the other side
         side = g >= 0
-    memory = {} if step_memory is None else step_memory
-    if not h0 and side.tobytes() in memory:
-        h = min(memory[side.tobytes()], span)
+    # the last accepted step size per contact state (the sides of the gaps): after a change the step starts
+    # from the one last accepted in the state entered, since the contact stiffness changes the time scale
+    memory = {}
     segments = []
     seg_t, seg_q, seg_v, seg_a = [t], [y[:n].copy()], [y[n:].copy()], [f[n:].copy()]
     t_end_tol = 1e-14 * abs(span)
     rejected_last = False
-    target = None  # the end of a step re-taken to a located contact change
-    h_keep, pending = h, -1  # the free step size to go on with after it, and the gap that changes there
-    # the start of the last step to a first guess of a change and its gap there (a secant if it falls short)
-    t_short, g_short = math.nan, 0.0
+    # a step to a contact change: "exact" (its root on the interpolant of an accepted step: the step is taken
+    # again to it) or "guess" (from a rejected step, or a secant after a guess fell short); the free step size
+    # to go on with after it, the gap that changes there, and that gap at the guessing step's start
+    kind, target, h_keep, pending, t_guess, g_guess = None, 0.0, h, -1, t, 0.0
+
+    def arrive():
+        """The change reached: its gap (and any that change with it) on the other side, a new segment."""
+        nonlocal events, seg_t, seg_q, seg_v, seg_a, h
+        _flip(side, gaps, t, y[:n], pending, gap_tol)
+        events += 1
+        _close(segments, seg_t, seg_q, seg_v, seg_a, dense)
+        seg_t, seg_q, seg_v, seg_a = [t], [y[:n].copy()], [y[n:].copy()], [f[n:].copy()]
+        h = min(h_keep, memory.get(side.tobytes(), h_keep))
 
     while True:
         if steps + rejected > MAX_STEPS:
             raise RuntimeError(f"integration: more than {MAX_STEPS} steps from t = {t0:g} to {t1:g}")
-        h = target - t if target is not None else min(h, t1 - t)
+        h = target - t if kind else min(h, t1 - t)
         # one DOP853 step
         K[0] = f
         for s in range(1, _S):
-            K[s] = fun(t + _C[s] * h, y + h * (_A[s, :s] @ K[:s]))
+            K[s] = fun(t + _NODES[s] * h, y + h * (_ROWS[s] @ K[:s]))
         y_new = y + h * (_B @ K[:_S])
         f_new = np.asarray(fun(t + h, y_new), dtype=float)
         K[_S] = f_new
@@ -238,72 +242,70 @@ def integrate_piecewise(
         err = _error_norm(K, h, scale)
         if not np.isfinite(err):
             raise RuntimeError(f"integration: non-finite state at t = {t + h:g}")
-        free = target is None
-
         # a contact change inside the step: its time from the interpolant of the step (accurate when the step
         # is accepted, a first guess when it is rejected, which near a change is mostly because of the kink)
         change = None
-        if k and free and events < max_events:
+        if k and kind != "exact" and events < max_events:
             change = _first_change(gaps, side, t, h, y, f, y_new, f_new, n)
-
-        if err > 1.0:
+        if err > 1.0 and kind != "exact":
+            # rejected (a step re-taken to an exact change is shorter than an accepted one: always taken)
             rejected += 1
-            target = None
-            if change is not None and change[0] * h > t_end_tol:
-                # try the step to the change's first guess; the step size after it: this one's
-                target, h_keep, pending = t + change[0] * h, h, change[1]
-                t_short, g_short = t, float(np.asarray(gaps(t, y[:n]), dtype=float)[pending])
+            if kind is None and change is not None and change[0] * h > t_end_tol:
+                # (a guess is made from a free step only: a rejected guess is too long for the smooth part)
+                h_keep = h
+                kind, target, pending = "guess", t + change[0] * h, change[1]
+                t_guess, g_guess = t, _gap(gaps, t, y[:n], pending)
                 continue
+            kind = None
             h *= max(_MIN_FACTOR, _SAFETY * err**_EXPONENT)
             rejected_last = True
             if abs(h) < 1e-15 * abs(span):
                 raise RuntimeError(f"integration: step size collapsed at t = {t:g}")
             continue
+        if kind == "guess":
+            # how far the guess is from the change: a secant on the gap from the guessing step's start; within
+            # a millionth of the free step it is taken as reached (what a step then straddles is negligible)
+            g_end = _gap(gaps, t + h, y_new[:n], pending)
+            slope = (g_end - g_guess) / (t + h - t_guess)
+            dt = -g_end / slope if slope != 0.0 else math.inf
+            near = abs(dt) <= 1e-6 * h_keep
+            if change is not None and change[0] * h > t_end_tol and (not near or change[1] != pending):
+                # past it: the step is taken again to the change's root on this step's interpolant
+                kind, target, pending = "exact", t + change[0] * h, change[1]
+                continue
+            steps += 1
+            t, y, f = t + h, y_new, f_new
+            _append(dense, seg_t, seg_q, seg_v, seg_a, t, y, f, n)
+            if near or change is not None:
+                kind = None
+                arrive()
+            elif 0.0 < dt < min(h_keep, t1 - t):
+                # short of it: a secant step
+                target, t_guess, g_guess = t + dt, t, g_end  # the next secant through this point
+            else:
+                kind, h = None, h_keep
+            rejected_last = False
+            if t1 - t <= t_end_tol:
+                break
+            continue
         if change is not None:
             if change[0] * h > t_end_tol:
                 # take the step again, to the change: no accepted step straddles the kink of the law
-                target, h_keep, pending = t + change[0] * h, h, change[1]
+                kind, target, h_keep, pending = "exact", t + change[0] * h, h, change[1]
                 continue
             # the change is at the step's start: only the side changes, and the step is taken again
-            _flip(side, gaps, t, y[:n], change[1], gap_tol)
-            events += 1
-            _close(segments, seg_t, seg_q, seg_v, seg_a, dense)
-            seg_t, seg_q, seg_v, seg_a = [t], [y[:n].copy()], [y[n:].copy()], [f[n:].copy()]
+            pending, h_keep = change[1], h
+            arrive()
             continue
         # accept
         steps += 1
-        if free:
+        if kind is None:
             memory[side.tobytes()] = h
         t, y, f = t + h, y_new, f_new
-        if dense:
-            seg_t.append(t)
-            seg_q.append(y[:n].copy())
-            seg_v.append(y[n:].copy())
-            seg_a.append(f[n:].copy())
-        if not free:
-            t_prev, target, h = t - h, None, h_keep
-            g_end = float(np.asarray(gaps(t, y[:n]), dtype=float)[pending])
-            if (g_end >= 0) != side[pending] or abs(g_end) <= gap_tol:
-                # arrived at the change: its gap (and any that change with it) on the other side
-                _flip(side, gaps, t, y[:n], pending, gap_tol)
-                events += 1
-                _close(segments, seg_t, seg_q, seg_v, seg_a, dense)
-                seg_t, seg_q, seg_v, seg_a = [t], [y[:n].copy()], [y[n:].copy()], [f[n:].copy()]
-                h = min(h_keep, memory.get(side.tobytes(), h_keep))
-            elif t_prev == t_short:
-                # short of it (a first guess from a rejected step): a secant step on the gap, rather than a
-                # free step that straddles the kink and is rejected again; a change within a millionth of
-                # the step is taken as arrived (what a step straddles of it then is negligible)
-                slope = (g_end - g_short) / (t - t_short)
-                dt = -g_end / slope if slope != 0.0 else math.inf
-                if 0.0 <= dt <= 1e-6 * h_keep:
-                    _flip(side, gaps, t, y[:n], pending, gap_tol)
-                    events += 1
-                    _close(segments, seg_t, seg_q, seg_v, seg_a, dense)
-                    seg_t, seg_q, seg_v, seg_a = [t], [y[:n].copy()], [y[n:].copy()], [f[n:].copy()]
-                    h = min(h_keep, memory.get(side.tobytes(), h_keep))
-                elif 0.0 < dt < min(h_keep, t1 - t):
-                    target, t_short, g_short = t + dt, t, g_end
+        _append(dense, seg_t, seg_q, seg_v, seg_a, t, y, f, n)
+        if kind == "exact":
+            kind = None
+            arrive()
             rejected_last = False
             if t1 - t <= t_end_tol:
                 break
@@ -317,6 +319,18 @@ def integrate_piecewise(
         h *= factor
     _close(segments, seg_t, seg_q, seg_v, seg_a, dense)
     return PiecewiseRun(y, events, segments, nfev, steps, rejected)
+
+
+def _gap(gaps, t, q, j) -> float:
+    return float(np.asarray(gaps(t, q), dtype=float)[j])
+
+
+def _append(dense, seg_t, seg_q, seg_v, seg_a, t, y, f, n):
+    if dense:
+        seg_t.append(t)
+        seg_q.append(y[:n].copy())
+        seg_v.append(y[n:].copy())
+        seg_a.append(f[n:].copy())
 
 
 def _first_change(gaps, side, t, h, y, f, y_new, f_new, n):

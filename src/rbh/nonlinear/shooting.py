@@ -186,23 +186,32 @@ def shoot(
         return np.concatenate([v, a, dPhi.reshape(-1)])
 
     # the state's right-hand side needs the force alone (the stiffness enters only the monodromy, by Magnus
-    # steps afterwards); the linear part folded into one matrix and the load into three vectors, since the
-    # per-call overhead, not the arithmetic, is what thousands of calls pay for
+    # steps afterwards).  The whole right-hand side is one matrix product, [v; a] = A_full [q, v, 1, cos wt,
+    # sin wt, f], since the per-call overhead, not the arithmetic, is what thousands of calls pay for
     f1 = getattr(hb, "pointwise_force", None)
     if f1 is None and (g1 is not None or g is not None):
 
         def f1(q, tau):
             return forces(tau / w0, q)[0]
 
-    A_lin = -np.hstack([MK, MC])
-    a_s, a_c, a_i = Minv @ fs, Minv @ P.real, Minv @ P.imag
+    A_full = np.zeros((2 * n, 3 * n + 3))
+    A_full[:n, n : 2 * n] = np.eye(n)
+    A_full[n:, : 2 * n] = -np.hstack([MK, MC])
+    A_full[n:, 2 * n] = Minv @ fs
+    A_full[n:, 2 * n + 1] = Minv @ P.real
+    A_full[n:, 2 * n + 2] = -(Minv @ P.imag)
+    A_full[n:, 2 * n + 3 :] = -Minv
+    buf = np.zeros(3 * n + 3)
+    buf[2 * n] = 1.0
 
     def rhs_state(t, z):
         wt = omega * t
-        a = a_s + a_c * math.cos(wt) - a_i * math.sin(wt) + A_lin @ z
+        buf[: 2 * n] = z
+        buf[2 * n + 1] = math.cos(wt)
+        buf[2 * n + 2] = math.sin(wt)
         if f1 is not None:
-            a -= Minv @ f1(z[:n], w0 * t)
-        return np.concatenate((z[n:], a))
+            buf[2 * n + 3 :] = f1(z[:n], w0 * t)
+        return A_full @ buf
 
     k = 0
     if gaps is not None:

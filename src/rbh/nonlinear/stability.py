@@ -267,8 +267,9 @@ class Stability:
         changes).
     hill_max : ndarray (P,)
         Largest |multiplier| of Hill's estimate (computed where contacts
-        change and the HBM monodromy's is within :data:`HILL_WINDOW` of 1;
-        elsewhere the HBM monodromy's).
+        change and the HBM monodromy's is within :data:`HILL_WINDOW` of 1,
+        except, with shooting, where it is within the margin of 1 and the
+        point is shot whatever Hill says; elsewhere the HBM monodromy's).
     hb_max : ndarray (P,)
         Largest |multiplier| of the monodromy on the HBM orbit.
     contact_changes : ndarray (P,) of bool
@@ -315,9 +316,12 @@ def stability(
     mu = floquet_multipliers(hb, X, omega, steps)
     hb_max = np.abs(mu[:, 0])
     changes = hb.contact_changes(X)
-    # Hill's estimate where a disagreement could matter: contacts changing and the label not far from 1
+    # Hill's estimate where a disagreement could matter: contacts changing and the label not far from 1.  With
+    # shooting, the points within ``margin`` of 1 are shot whatever Hill says: there it decides nothing
     hill_max = hb_max.copy()
-    near = np.flatnonzero(changes & (np.abs(hb_max - 1) < HILL_WINDOW))
+    distance = np.abs(hb_max - 1)
+    window = (distance < HILL_WINDOW) & ((distance >= margin) if shooting else True)
+    near = np.flatnonzero(changes & window)
     if near.size:
         hill_max[near] = np.abs(hill_multipliers(hb, X[near], omega[near])[:, 0])
     method = ["hb-monodromy"] * len(omega)
