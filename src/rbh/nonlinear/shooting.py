@@ -14,22 +14,26 @@ circle.  Here the *true* periodic orbit of
 is found by shooting from the state of the HBM orbit at t = 0 (Newton on
 ``y(T; y_0) - y_0 = 0`` with the monodromy as its Jacobian).  The state is
 integrated with DOP853, stopped and restarted at every contact change (a
-sign change of one of the gaps the model declares, located by scipy's event
-root finding), so that no step straddles the kink of the contact law and the
-error control stays in charge.  The monodromy ``Phi(T)`` of ``Phi' = A(t)
-Phi`` along that orbit is then obtained in one of two ways:
+sign change of one of the gaps the model declares), so that no step
+straddles the kink of the contact law and the error control stays in
+charge.  The monodromy ``Phi(T)`` of ``Phi' = A(t) Phi`` along that orbit is
+then obtained in one of two ways:
 
 ``"magnus"`` (default)
-    the fourth-order Magnus product of :mod:`rbh.nonlinear.stability` on the
-    *integrated* orbit (its dense output at the Gauss points), with the
-    sub-intervals aligned to the contact changes: between them the tangent
-    stiffness is smooth, so no exponential straddles a kink.  The
-    variational equations are linear; integrating them with the state (the
-    second method) makes every step 9 times larger for the 4-DOF model and
-    costs about four times as much.
+    the state by the DOP853 loop of :mod:`rbh.nonlinear.integrator` (no
+    solve_ivp machinery, whose per-step overhead was as large as the
+    right-hand side itself; each step that crosses a contact change is
+    taken again to the change), then the fourth-order Magnus product of
+    :mod:`rbh.nonlinear.stability` on the *integrated* orbit (its dense
+    output at the Gauss points), with the sub-intervals aligned to the
+    contact changes: between them the tangent stiffness is smooth, so no
+    exponential straddles a kink.  The variational equations are linear;
+    integrating them with the state (the second method) makes every step 9
+    times larger for the 4-DOF model and costs about four times as much.
 ``"variational"``
-    the 4 n^2 variational equations integrated with the state (DOP853, the
-    same events): the reference the tests compare the first with.
+    the 4 n^2 variational equations integrated with the state (scipy's
+    solve_ivp, DOP853, its event root finding at the contact changes): the
+    reference the tests compare the first with.
 
 References: R. Seydel, *Practical Bifurcation and Stability Analysis*, 3rd
 ed., Springer 2010, ch. 7 (shooting, monodromy); A. Nayfeh, B. Balachandran,
