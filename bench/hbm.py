@@ -25,6 +25,11 @@ Times are CPU seconds of this process (``time.process_time``) next to wall
 seconds: on a shared, loaded machine the wall time of the same run varies
 several-fold with the load; the CPU time much less.
 
+``python bench/hbm.py --parts [--against COMMIT]`` splits the CPU time of
+that run into the continuation's corrector, the HBM monodromy, Hill's
+estimate and the shooting (each function's cumulative CPU time, in a child
+process per code).
+
 ``python bench/hbm.py --against 2ec0ba2`` times only the cage-averaged run
 with the new stability, with that commit's ``src`` (``git archive``) and with
 this one in alternating child processes: on a loaded machine the ratio of the
@@ -108,6 +113,77 @@ print(json.dumps(dict(zip(("cpu_s", "wall_s", "points", "shot"), best))))
 """
 
 
+# one timed child: the same run, CPU seconds per part (cumulative CPU of the functions that do the work)
+_PARTS = r"""
+import os, sys, json, time, warnings, collections
+for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[v] = "1"
+sys.path.insert(0, sys.argv[1])
+import rbh
+from rbh.nonlinear.model import build_model
+from rbh.nonlinear.response import frequency_response
+import rbh.nonlinear.stability as st, rbh.nonlinear.shooting as sh, rbh.nonlinear.continuation as co
+import rbh.nonlinear.response as re
+warnings.simplefilter("ignore")
+acc = collections.defaultdict(float)
+def timed(mod, name, label):
+    f = getattr(mod, name)
+    def w(*a, **k):
+        c0 = time.process_time()
+        try:
+            return f(*a, **k)
+        finally:
+            acc[label] += time.process_time() - c0
+    setattr(mod, name, w)
+# where they are looked up: the corrector from continuation and response, the rest from stability
+timed(co, "corrector", "corrector (continuation, H-check)")
+re.corrector = co.corrector
+timed(st, "floquet_multipliers", "HBM monodromy (all points)")
+timed(st, "hill_multipliers", "Hill's estimate")
+timed(sh, "shoot", "shooting")
+model = build_model(rbh.load_machine(sys.argv[2]), mode="cage-averaged")
+def run():
+    return frequency_response(model, 20, 300, 7, max_points=200, step=0.025, progress=False, shooting=True, refine=True)
+run()
+best = None
+for _ in range(int(sys.argv[3])):
+    acc.clear()
+    c0 = time.process_time()
+    r = run()
+    cpu = time.process_time() - c0
+    if best is None or cpu < best[0]:
+        best = (cpu, dict(acc))
+print(json.dumps({"cpu_s": best[0], "parts": best[1]}))
+"""
+
+
+def parts(commit: str | None, repeat: int):
+    """CPU seconds per part of the cage-averaged run (new stability), this tree and optionally ``commit``'s."""
+    import json
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        srcs = [("this", str(ROOT / "src"))]
+        if commit:
+            archive = subprocess.run(
+                ["git", "-C", str(ROOT), "archive", commit, "src"], check=True, capture_output=True
+            ).stdout
+            subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+            srcs.insert(0, (commit, os.path.join(tmp, "src")))
+        rows = {}
+        for name, src in srcs:
+            out = subprocess.run(
+                [sys.executable, "-c", _PARTS, src, str(CONFIG), str(repeat)], check=True, capture_output=True, text=True
+            ).stdout
+            rows[name] = json.loads(out.strip().splitlines()[-1])
+    names = [n for n, _ in srcs]
+    print(f"{'CPU [s], best of ' + str(repeat):<36}" + "".join(f"{n:>10}" for n in names))
+    print(f"{'whole run':<36}" + "".join(f"{rows[n]['cpu_s']:>10.3f}" for n in names))
+    for label in rows["this"]["parts"]:
+        print(f"{'  ' + label:<36}" + "".join(f"{rows[n]['parts'].get(label, 0.0):>10.3f}" for n in names))
+
+
 def against(commit: str, rounds: int, repeat: int):
     """CPU seconds of the cage-averaged run (new stability) with ``commit``'s src and with this one, alternated.
 
@@ -189,7 +265,18 @@ def main(argv=None):
         "alternating child processes",
     )
     p.add_argument("--rounds", type=int, default=2, help="alternations of --against")
+    p.add_argument(
+        "--parts",
+        action="store_true",
+        help="CPU seconds per part (continuation, HBM monodromy, Hill, shooting) of the cage-averaged run with the "
+        "new stability, in a child process (with --against: that commit's too)",
+    )
     args = p.parse_args(argv)
+    if args.parts:
+        print(f"load average at start {os.getloadavg()[0]:.1f} (2 cores)")
+        parts(args.against, args.repeat)
+        print(f"load average at the end {os.getloadavg()[0]:.1f}")
+        return
     if args.against:
         print(f"load average at start {os.getloadavg()[0]:.1f} (2 cores); best of {args.repeat} per child")
         against(args.against, args.rounds, args.repeat)
