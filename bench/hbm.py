@@ -174,7 +174,10 @@ def parts(commit: str | None, repeat: int):
         rows = {}
         for name, src in srcs:
             out = subprocess.run(
-                [sys.executable, "-c", _PARTS, src, str(CONFIG), str(repeat)], check=True, capture_output=True, text=True
+                [sys.executable, "-c", _PARTS, src, str(CONFIG), str(repeat)],
+                check=True,
+                capture_output=True,
+                text=True,
             ).stdout
             rows[name] = json.loads(out.strip().splitlines()[-1])
     names = [n for n, _ in srcs]
