@@ -95,17 +95,29 @@ def corrector(hb: HarmonicBalance, Yp, t, x_ref, w_ref, f_ref, tol=1e-9, maxiter
         dY = _solve(J, -G)
         if not np.all(np.isfinite(dY)):
             raise NewtonFailure("singular augmented Jacobian")
+        # the full step is nearly always taken, and the Jacobian is needed where it is taken (the next
+        # iteration, or the tangent after the last): the full step is evaluated with its Jacobian at once,
+        # the backtracking steps (if any) with the residual alone
         lam = 1.0
-        for _ in range(12):
-            Yn = Y + lam * dY
-            Gn, _, _ = _augmented(hb, Yn, t, Yp, x_ref, w_ref, f_ref, jac=False)
-            nn = np.linalg.norm(Gn)
-            if nn <= (1 - 1e-4 * lam) * norm or nn < tol:
-                break
-            lam *= 0.5
+        Yn = Y + dY
+        Gn, Jn, _ = _augmented(hb, Yn, t, Yp, x_ref, w_ref, f_ref)
+        nn = np.linalg.norm(Gn)
+        if not (nn <= (1 - 1e-4) * norm or nn < tol):
+            Jn = None
+            lam = 0.5
+            for _ in range(11):
+                Yn = Y + lam * dY
+                Gn, _, _ = _augmented(hb, Yn, t, Yp, x_ref, w_ref, f_ref, jac=False)
+                nn = np.linalg.norm(Gn)
+                if nn <= (1 - 1e-4 * lam) * norm or nn < tol:
+                    break
+                lam *= 0.5
         Y, norm = Yn, nn
         step = lam * np.linalg.norm(dY)
-        G, J, _ = _augmented(hb, Y, t, Yp, x_ref, w_ref, f_ref)
+        if Jn is None:
+            G, J, _ = _augmented(hb, Y, t, Yp, x_ref, w_ref, f_ref)
+        else:
+            G, J = Gn, Jn
         if norm < tol and step < tol * max(1.0, np.linalg.norm(Y)):
             return Y, J, it
     raise NewtonFailure(f"corrector did not converge (residual {norm:.3g})")
