@@ -25,6 +25,11 @@ Times are CPU seconds of this process (``time.process_time``) next to wall
 seconds: on a shared, loaded machine the wall time of the same run varies
 several-fold with the load; the CPU time much less.
 
+``python bench/hbm.py --against COMMIT --interleave RUNS`` keeps one warm
+child per code and alternates single runs (RUNS pairs): on a host whose
+speed changes from one run to the next, the pairs' ratios and the best of
+each code are the figures that hold.
+
 ``python bench/hbm.py --parts [--against COMMIT]`` splits the CPU time of
 that run into the continuation's corrector, the HBM monodromy, Hill's
 estimate and the shooting (each function's cumulative CPU time, in a child
@@ -228,6 +233,87 @@ def against(commit: str, rounds: int, repeat: int):
     print(f"best CPU: {commit} {best_old:.3f} s, this {best_new:.3f} s: {best_old / best_new:.2f}x")
 
 
+# a persistent child: one timed run per line on stdin ("run"), its CPU and wall seconds on stdout
+_SERVER = r"""
+import os, sys, json, time, warnings
+for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[v] = "1"
+sys.path.insert(0, sys.argv[1])
+import rbh
+from rbh.nonlinear.model import build_model
+from rbh.nonlinear.response import frequency_response
+warnings.simplefilter("ignore")
+model = build_model(rbh.load_machine(sys.argv[2]), mode="cage-averaged")
+def run():
+    return frequency_response(model, 20, 300, 7, max_points=200, step=0.025, progress=False, shooting=True, refine=True)
+run()  # warm
+print("ready", flush=True)
+for line in sys.stdin:
+    c0, w0 = time.process_time(), time.perf_counter()
+    r = run()
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    print(json.dumps({"cpu_s": cpu, "wall_s": wall, "shot": int(sum(m == "shooting" for m in r.stability_method))}),
+          flush=True)
+"""
+
+
+def interleaved(commit: str, runs: int):
+    """The cage-averaged run (new stability), ``commit``'s code and this one, alternated run by run.
+
+    Two warm child processes (one per code) take turns, one run each, so
+    that a change of the machine's speed (a shared host: the same run's CPU
+    time varied 2x at load 1) weighs on neighbouring runs alike: the ratio
+    of each pair, and the best of each code, are the figures.
+    """
+    import json
+    import statistics
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(
+            ["git", "-C", str(ROOT), "archive", commit, "src"], check=True, capture_output=True
+        ).stdout
+        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        procs = {}
+        for name, src in ((commit, os.path.join(tmp, "src")), ("this", str(ROOT / "src"))):
+            procs[name] = subprocess.Popen(
+                [sys.executable, "-c", _SERVER, src, str(CONFIG)],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                text=True,
+            )
+        try:
+            for pr in procs.values():
+                if pr.stdout.readline().strip() != "ready":
+                    raise RuntimeError("a benchmark child did not start")
+            rows = []
+            for k in range(runs):
+                row = {}
+                for name in (commit, "this") if k % 2 == 0 else ("this", commit):
+                    procs[name].stdin.write("run\n")
+                    procs[name].stdin.flush()
+                    row[name] = json.loads(procs[name].stdout.readline())
+                rows.append(row)
+                print(
+                    f"pair {k + 1}: {commit} CPU {row[commit]['cpu_s']:.3f} s, this {row['this']['cpu_s']:.3f} s "
+                    f"({row['this']['shot']} shot), ratio {row[commit]['cpu_s'] / row['this']['cpu_s']:.2f}, "
+                    f"load {os.getloadavg()[0]:.1f}"
+                )
+        finally:
+            for pr in procs.values():
+                pr.stdin.close()
+                pr.wait()
+    ratios = [r[commit]["cpu_s"] / r["this"]["cpu_s"] for r in rows]
+    best_old = min(r[commit]["cpu_s"] for r in rows)
+    best_new = min(r["this"]["cpu_s"] for r in rows)
+    best_wall = min(r["this"]["wall_s"] for r in rows)
+    print(
+        f"best CPU: {commit} {best_old:.3f} s, this {best_new:.3f} s (wall {best_wall:.3f} s): "
+        f"{best_old / best_new:.2f}x; median of the pair ratios {statistics.median(ratios):.2f}x"
+    )
+
+
 def time_integration(model, r, frequencies, eps_target, x14):
     """CPU s per steady state and the errors vs H = 14 of integrations from the static state (transient to eps)."""
     modes = modal(model.linearized_system())
@@ -274,7 +360,19 @@ def main(argv=None):
         help="CPU seconds per part (continuation, HBM monodromy, Hill, shooting) of the cage-averaged run with the "
         "new stability, in a child process (with --against: that commit's too)",
     )
+    p.add_argument(
+        "--interleave",
+        type=int,
+        metavar="RUNS",
+        help="with --against: two warm child processes alternate run by run, RUNS pairs (robust to a machine whose "
+        "speed changes)",
+    )
     args = p.parse_args(argv)
+    if args.interleave and args.against:
+        print(f"load average at start {os.getloadavg()[0]:.1f} (2 cores)")
+        interleaved(args.against, args.interleave)
+        print(f"load average at the end {os.getloadavg()[0]:.1f}")
+        return
     if args.parts:
         print(f"load average at start {os.getloadavg()[0]:.1f} (2 cores)")
         parts(args.against, args.repeat)
