@@ -14,22 +14,26 @@ circle.  Here the *true* periodic orbit of
 is found by shooting from the state of the HBM orbit at t = 0 (Newton on
 ``y(T; y_0) - y_0 = 0`` with the monodromy as its Jacobian).  The state is
 integrated with DOP853, stopped and restarted at every contact change (a
-sign change of one of the gaps the model declares, located by scipy's event
-root finding), so that no step straddles the kink of the contact law and the
-error control stays in charge.  The monodromy ``Phi(T)`` of ``Phi' = A(t)
-Phi`` along that orbit is then obtained in one of two ways:
+sign change of one of the gaps the model declares), so that no step
+straddles the kink of the contact law and the error control stays in
+charge.  The monodromy ``Phi(T)`` of ``Phi' = A(t) Phi`` along that orbit is
+then obtained in one of two ways:
 
 ``"magnus"`` (default)
-    the fourth-order Magnus product of :mod:`rbh.nonlinear.stability` on the
-    *integrated* orbit (its dense output at the Gauss points), with the
-    sub-intervals aligned to the contact changes: between them the tangent
-    stiffness is smooth, so no exponential straddles a kink.  The
-    variational equations are linear; integrating them with the state (the
-    second method) makes every step 9 times larger for the 4-DOF model and
-    costs about four times as much.
+    the state by the DOP853 loop of :mod:`rbh.nonlinear.integrator` (no
+    solve_ivp machinery, whose per-step overhead was as large as the
+    right-hand side itself; each step that crosses a contact change is
+    taken again to the change), then the fourth-order Magnus product of
+    :mod:`rbh.nonlinear.stability` on the *integrated* orbit (its dense
+    output at the Gauss points), with the sub-intervals aligned to the
+    contact changes: between them the tangent stiffness is smooth, so no
+    exponential straddles a kink.  The variational equations are linear;
+    integrating them with the state (the second method) makes every step 9
+    times larger for the 4-DOF model and costs about four times as much.
 ``"variational"``
-    the 4 n^2 variational equations integrated with the state (DOP853, the
-    same events): the reference the tests compare the first with.
+    the 4 n^2 variational equations integrated with the state (scipy's
+    solve_ivp, DOP853, its event root finding at the contact changes): the
+    reference the tests compare the first with.
 
 References: R. Seydel, *Practical Bifurcation and Stability Analysis*, 3rd
 ed., Springer 2010, ch. 7 (shooting, monodromy); A. Nayfeh, B. Balachandran,
@@ -46,6 +50,7 @@ from scipy.integrate import solve_ivp
 
 from ..errors import InputError
 from .hbm import HarmonicBalance
+from .integrator import integrate_piecewise
 
 __all__ = ["METHODS", "ShootingResult", "shoot"]
 
@@ -185,23 +190,32 @@ def shoot(
         return np.concatenate([v, a, dPhi.reshape(-1)])
 
     # the state's right-hand side needs the force alone (the stiffness enters only the monodromy, by Magnus
-    # steps afterwards); the linear part folded into one matrix and the load into three vectors, since the
-    # per-call overhead, not the arithmetic, is what thousands of calls pay for
+    # steps afterwards).  The whole right-hand side is one matrix product, [v; a] = A_full [q, v, 1, cos wt,
+    # sin wt, f], since the per-call overhead, not the arithmetic, is what thousands of calls pay for
     f1 = getattr(hb, "pointwise_force", None)
     if f1 is None and (g1 is not None or g is not None):
 
         def f1(q, tau):
             return forces(tau / w0, q)[0]
 
-    A_lin = -np.hstack([MK, MC])
-    a_s, a_c, a_i = Minv @ fs, Minv @ P.real, Minv @ P.imag
+    A_full = np.zeros((2 * n, 3 * n + 3))
+    A_full[:n, n : 2 * n] = np.eye(n)
+    A_full[n:, : 2 * n] = -np.hstack([MK, MC])
+    A_full[n:, 2 * n] = Minv @ fs
+    A_full[n:, 2 * n + 1] = Minv @ P.real
+    A_full[n:, 2 * n + 2] = -(Minv @ P.imag)
+    A_full[n:, 2 * n + 3 :] = -Minv
+    buf = np.zeros(3 * n + 3)
+    buf[2 * n] = 1.0
 
     def rhs_state(t, z):
         wt = omega * t
-        a = a_s + a_c * math.cos(wt) - a_i * math.sin(wt) + A_lin @ z
+        buf[: 2 * n] = z
+        buf[2 * n + 1] = math.cos(wt)
+        buf[2 * n + 2] = math.sin(wt)
         if f1 is not None:
-            a -= Minv @ f1(z[:n], w0 * t)
-        return np.concatenate((z[n:], a))
+            buf[2 * n + 3 :] = f1(z[:n], w0 * t)
+        return A_full @ buf
 
     k = 0
     if gaps is not None:
@@ -253,11 +267,28 @@ def shoot(
 
     atol_state = atol[: 2 * n]
 
+    gap_one = None
+    if k:
+
+        def gap_one(t, q):
+            return np.asarray(gaps(q[None, :], np.array([w0 * t])))[0]
+
     def one_period(y0):
         """The state after one period, the monodromy (variational equations or Magnus steps), the events."""
         if method == "magnus":
-            z, count, segments = across_contacts(rhs_state, np.array(y0, dtype=float), atol_state, True)
-            return z, _magnus_on_orbit(hb, segments, T, w0, steps, Minv), count
+            run = integrate_piecewise(
+                rhs_state,
+                0.0,
+                T,
+                y0,
+                rtol=rtol,
+                atol=atol_state,
+                gaps=gap_one,
+                gap_tol=1e-9 * x_s,
+                max_events=MAX_EVENTS,
+                dense=True,
+            )
+            return run.y, _magnus_on_orbit(hb, run.segments, T, w0, steps, Minv), run.events
         z, count, _ = across_contacts(rhs, np.concatenate([y0, np.eye(2 * n).reshape(-1)]), atol, False)
         return z[: 2 * n], z[2 * n :].reshape(2 * n, 2 * n), count
 
