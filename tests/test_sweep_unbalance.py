@@ -296,6 +296,7 @@ def test_memory_estimated_before_allocating():
         (np.array([0.0, 20.0, 10.0]), "speeds_hz"),
         (np.array([0.0, 10.0]), "speeds_hz"),
         (np.linspace(0, 100, 50_001), "speeds_hz"),
+        (np.array([0.0, 1e300, 2e300]), "speeds_hz"),  # omega^2 M overflows
         (None, "speeds_hz"),
     ],
 )
@@ -390,6 +391,7 @@ GRADE_ARGS = ["--set", "unbalance.grade=G6.3", "--set", "unbalance.service_speed
         ["--outputs", "unbalance", "--speed", "6000:0 rpm", *GRADE_ARGS],
         ["--outputs", "unbalance", "--speed", "-100:6000 rpm", *GRADE_ARGS],
         ["--outputs", "unbalance", "--speed", "0:nan rpm", *GRADE_ARGS],
+        ["--outputs", "unbalance", "--speed", "0:1e308 rpm", *GRADE_ARGS],
         ["--outputs", "unbalance", "--speed", "0:6000 rpm", "--points", "2", *GRADE_ARGS],
         ["--outputs", "unbalance", "--speed", "0:6000 rpm", "--points", "60000", *GRADE_ARGS],
         ["--outputs", "unbalance", "--speed", "0:6000 rpm", "--operating", "1500 rpm", *GRADE_ARGS],

@@ -187,6 +187,8 @@ def test_critical_in_band_fails(cli, tmp_path):
         ["--speed", "0:6000 rpm", "--set", "unbalance.grade=G7"],
         ["--speed", "0:6000 rpm", "--set", "unbalance.eccentricity=-1 um"],
         ["--speed", "0:6000 rpm", "--set", "unbalance.node=x"],
+        ["--speed", "0:1e308 rpm"],  # omega^2 M overflows: a range error, not NaN orbits (or a traceback with --json)
+        ["--speed", "0:1e308 rpm", "--json"],
     ],
 )
 def test_bad_input_one_line_exit_2(cli, tmp_path, args):

@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..checks import check_frequency
 from ..errors import InputError
 from ..results import Result, finish_plot, plot_axes
 from ..system import System
@@ -374,6 +375,7 @@ def unbalance_response(
         raise InputError("speed", speeds_hz, "at least 3 increasing speeds >= 0")
     if speeds.size > MAX_POINTS:
         raise InputError("points", speeds.size, f"at most {MAX_POINTS} speeds")
+    check_frequency(float(speeds[-1]), system, "speed")  # Omega^2 M would overflow: a range error, not a resonance
     if operating is not None:
         lo, hi = operating
         if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= hi):

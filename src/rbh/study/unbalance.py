@@ -85,6 +85,9 @@ def check(machine, system, speeds_hz, operating):
         or np.any(np.diff(speeds) <= 0)
     ):
         raise InputError("speeds_hz", _short(speeds), "at least 3 increasing finite speeds >= 0, rev/s")
+    from ..checks import check_frequency
+
+    check_frequency(float(speeds[-1]), system, "speeds_hz")  # Omega^2 M would overflow: a range error, not a resonance
     if operating is not None:
         try:
             lo, hi = (float(v) for v in operating)
