@@ -27,11 +27,13 @@ def test_plot_sweep_draws_into_given_axes(line_sweep, tmp_path):
     back = plot_sweep(line_sweep, path=tmp_path / "given.png", ax=given)
     assert list(np.ravel(np.asarray(back, dtype=object))) == given and fig.axes == given
     assert (tmp_path / "given.png").read_bytes()[:4] == b"\x89PNG"
-    # the panels hold the dataset's numbers: thickness in m against f1 in Hz, then the peak amplitude
-    for ax, name in zip(given, ["f_n_hz", "peak_amplitude_m_per_n"]):
+    # the panels hold the dataset's numbers, drawn in readable units: thickness in mm against f1 in Hz,
+    # then the peak amplitude in um/N
+    for ax, name, scale, unit in zip(given, ["f_n_hz", "peak_amplitude_m_per_n"], [1.0, 1e6], ["[Hz]", "[um/N]"]):
         (line,) = ax.lines
-        np.testing.assert_array_equal(line.get_xdata(), [2e-3, 2.5e-3, 3e-3])
-        np.testing.assert_array_equal(line.get_ydata(), variable_2d(line_sweep, name).values)
+        np.testing.assert_allclose(line.get_xdata(), [2.0, 2.5, 3.0], rtol=1e-15)
+        np.testing.assert_allclose(line.get_ydata(), variable_2d(line_sweep, name).values * scale, rtol=1e-15)
+        assert ax.get_xlabel() == "support.thickness [mm]" and ax.get_ylabel().endswith(unit)
     # f1 of the 2 mm layer is the one-design modal analysis (an independent path)
     f1 = rbh.modal(rbh.load_machine("paper", {"support.thickness": 2e-3}).system()).f_n_hz[0]
     assert given[0].lines[0].get_ydata()[0] == pytest.approx(f1, rel=1e-9)
@@ -72,3 +74,23 @@ def test_uncertainty_plot_draws_into_given_axes(tmp_path):
     assert any(np.allclose(line.get_xdata(), np.median(f1)) for line in given[0].lines)
     with pytest.raises(InputError, match=f"{n} matplotlib axes"):
         res.plot(ax=given[:-1])
+
+
+@pytest.mark.parametrize(
+    "unit, values, factor, shown",
+    [
+        ("m", [0.0015, 0.004], 1e3, "mm"),
+        ("m", [2e-6, 9e-5], 1e6, "um"),
+        ("m", [0.2, 1.5], 1.0, "m"),
+        ("Pa", [4e7, 8e7], 1e-6, "MPa"),
+        ("Pa", [100.0, 900.0], 1.0, "Pa"),
+        ("N", [2000.0, 6000.0], 1e-3, "kN"),
+        ("N/m", [5e7, 1e8], 1e-6, "MN/m"),
+        ("Hz", [50.0, 68.0], 1.0, "Hz"),
+        ("m", [np.nan, 0.0], 1.0, "m"),
+    ],
+)
+def test_display_scale(unit, values, factor, shown):
+    from rbh.study.plots import display_scale
+
+    assert display_scale(unit, values) == (factor, shown)

@@ -23,8 +23,36 @@ def variable_2d(ds, name: str):
     return da
 
 
-def _label(da) -> str:
-    unit = da.attrs.get("units", "")
+#: Display scales of SI units (factor, unit shown), by the largest |value| drawn: 0.002 m reads as 2 mm.
+_SCALES = {
+    "m": ((1e-3, 1e6, "um"), (0.1, 1e3, "mm")),
+    "m/N": ((1e-3, 1e6, "um/N"),),
+    "Pa": ((float("inf"), 1e-6, "MPa"),),
+    "N/m": ((float("inf"), 1e-6, "MN/m"),),
+    "N": ((float("inf"), 1e-3, "kN"),),
+}
+#: The least |value| from which the "Pa", "N/m" and "N" scales apply.
+_FROM = {"Pa": 1e5, "N/m": 1e5, "N": 1e3}
+
+
+def display_scale(unit: str, values) -> tuple[float, str]:
+    """(factor, unit) in which to draw ``values`` (SI, in ``unit``): mm or um for lengths below 0.1 m, MPa
+    for moduli, ...; (1, unit) where no scale applies (or nothing is finite)."""
+    v = np.abs(np.asarray(values, dtype=float))
+    v = v[np.isfinite(v) & (v > 0)]
+    if not v.size or unit not in _SCALES:
+        return 1.0, unit
+    top = float(v.max())
+    if top < _FROM.get(unit, 0.0):
+        return 1.0, unit
+    for below, factor, shown in _SCALES[unit]:
+        if top < below:
+            return factor, shown
+    return 1.0, unit
+
+
+def _label(da, unit: str | None = None) -> str:
+    unit = da.attrs.get("units", "") if unit is None else unit
     extra = []
     for dim in ("mode", "pair", "peak", "dof", "node", "critical"):
         if dim in da.coords and da.coords[dim].ndim == 0:
@@ -78,24 +106,28 @@ def plot_sweep(ds, variable: str | None = None, path=None, ax=None):
     for ax, name in zip(axes, names):
         da = variable_2d(ds, name)
         k0 = ds[keys[0]]
-        xlabel = f"{keys[0]} [{k0.attrs.get('units', '')}]"
+        fx, ux = display_scale(k0.attrs.get("units", ""), k0.values)
+        fz, uz = display_scale(da.attrs.get("units", ""), da.values)
+        label = _label(da, uz)
+        xlabel = f"{keys[0]} [{ux}]"
         if ds.attrs["mode"] == "grid" and len(keys) == 2:
             k1 = ds[keys[1]]
-            z = da.transpose(keys[1], keys[0]).values
-            cs = ax.contourf(k0.values, k1.values, z, levels=20)
-            fig.colorbar(cs, ax=ax, label=_label(da))
-            ax.set_ylabel(f"{keys[1]} [{k1.attrs.get('units', '')}]")
+            fy, uy = display_scale(k1.attrs.get("units", ""), k1.values)
+            z = da.transpose(keys[1], keys[0]).values * fz
+            cs = ax.contourf(k0.values * fx, k1.values * fy, z, levels=20)
+            fig.colorbar(cs, ax=ax, label=label)
+            ax.set_ylabel(f"{keys[1]} [{uy}]")
         elif ds.attrs["mode"] == "grid" and len(keys) == 1:
-            ax.plot(k0.values, da.values, "-")
-            ax.set_ylabel(_label(da))
+            ax.plot(k0.values * fx, da.values * fz, "-")
+            ax.set_ylabel(label)
         else:
             # paired samples or more than two keys: the output against the first key
             x = np.broadcast_to(k0.values, da.shape) if ds.attrs["mode"] == "grid" else k0.values
-            ax.plot(np.ravel(x), np.ravel(da.values), ".", ms=3)
-            ax.set_ylabel(_label(da))
+            ax.plot(np.ravel(x) * fx, np.ravel(da.values) * fz, ".", ms=3)
+            ax.set_ylabel(label)
         ax.set_xlabel(xlabel)
         ax.grid(True, alpha=0.3)
-        ax.set_title(_label(da).split(" [")[0])
+        ax.set_title(label.split(" [")[0])
     return finish_plot(fig, path, given, axes)
 
 
