@@ -342,16 +342,12 @@ class ArrayBuilder:
             out.update(inner_radius=a, length=get("length"))
         return {k: (v if v is None else np.broadcast_to(v, (N,))) for k, v in out.items()}
 
-    def _layer_stiffness(self, layer) -> np.ndarray:
-        """Complex (k*_x, k*_y) (N, 2) of the designs' layers (their module's ``stiffness_array``)."""
+    def _layer_arguments(self, layer) -> dict:
+        """Keyword arguments of the layer module's array laws (``stiffness_array``, ``strains_array``) after
+        the moduli: the designs' geometry and the support's fixed settings."""
         support = self.machine.support
         if _kinds(self.machine)["support"] == "compression-pad":
-            from ..support.compression_pad import stiffness_array
-
-            return stiffness_array(
-                layer["E"],
-                layer["G"],
-                layer["Kc"],
+            return dict(
                 shape=support.shape,
                 law=support.law,
                 width=layer["width"],
@@ -360,16 +356,19 @@ class ArrayBuilder:
                 pads_x=support.pads_x,
                 pads_y=support.pads_y,
             )
+        return dict(
+            law=support.law, inner_radius=layer["inner_radius"], thickness=layer["thickness"], length=layer["length"]
+        )
+
+    def _layer_stiffness(self, layer) -> np.ndarray:
+        """Complex (k*_x, k*_y) (N, 2) of the designs' layers (their module's ``stiffness_array``)."""
+        if _kinds(self.machine)["support"] == "compression-pad":
+            from ..support.compression_pad import stiffness_array
+
+            return stiffness_array(layer["E"], layer["G"], layer["Kc"], **self._layer_arguments(layer))
         from ..support.bushing import stiffness_array
 
-        return stiffness_array(
-            layer["G"],
-            layer["Kc"],
-            law=support.law,
-            inner_radius=layer["inner_radius"],
-            thickness=layer["thickness"],
-            length=layer["length"],
-        )
+        return stiffness_array(layer["G"], layer["Kc"], **self._layer_arguments(layer))
 
     # ------------------------------------------------------------------ the build
     def matrices(self, values: Mapping[str, np.ndarray], overrides_of: Callable[[int], list]):
@@ -834,32 +833,12 @@ class ArrayBuilder:
             if kind == "compression-pad":
                 from ..support.compression_pad import strains_array
 
-                checks = strains_array(
-                    d,
-                    layer["E"],
-                    layer["G"],
-                    layer["Kc"],
-                    shape=support.shape,
-                    law=support.law,
-                    width=layer["width"],
-                    length=layer["length"],
-                    thickness=layer["thickness"],
-                    pads_x=support.pads_x,
-                    pads_y=support.pads_y,
-                )
+                checks = strains_array(d, layer["E"], layer["G"], layer["Kc"], **self._layer_arguments(layer))
             else:
                 from ..support.bushing import strains_array
 
-                checks = strains_array(
-                    d,
-                    np.einsum("nij,nj->ni", Kb, d),
-                    layer["G"],
-                    layer["Kc"],
-                    law=support.law,
-                    inner_radius=layer["inner_radius"],
-                    thickness=layer["thickness"],
-                    length=layer["length"],
-                )
+                F = np.einsum("nij,nj->ni", Kb, d)
+                checks = strains_array(d, F, layer["G"], layer["Kc"], **self._layer_arguments(layer))
             allowable = float(support.allowable_strain)
             out.update({("support", k): v for k, v in checks.items()})
             out[("support", "allowable_strain")] = np.full(N, allowable)
