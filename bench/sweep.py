@@ -35,6 +35,7 @@ import numpy as np  # noqa: E402
 
 import rbh  # noqa: E402
 from rbh.analysis import batch  # noqa: E402
+from rbh.analysis.batch.poles import _modes_from  # noqa: E402
 from rbh.study.sweep import sweep  # noqa: E402
 from timing import best_of  # noqa: E402
 
@@ -142,7 +143,7 @@ def main(argv=None):
             np.linalg.eig(batch.state_matrices(*(X[np.ix_(range(N), b, b)] for X in (M, C, K))))[0]
             for b in batch.blocks(M, C, K)
         ]
-        return batch._modes_from(np.concatenate(lam, axis=1), M.shape[1])
+        return _modes_from(np.concatenate(lam, axis=1), M.shape[1])
 
     t_eig = best_of(modes_by_eig, 3)[0] / N
 

@@ -25,7 +25,7 @@ from __future__ import annotations
 import cmath
 import math
 
-from .batch import POLISH_RTOL, POLISH_STEPS
+from .batch.poles import POLISH_RTOL, POLISH_STEPS
 
 __all__ = ["block_poles_residues"]
 
