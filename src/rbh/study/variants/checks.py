@@ -110,18 +110,7 @@ class StaticChecks:
             out[("support", "strain")] = strain
             out[("support", "stress_pa")] = np.hypot(F[:, 0], F[:, 1]) / get("support.area")
             out[("support", "allowable_strain")] = np.full(N, allowable)
-            over = strain > allowable
-            if np.any(over):
-                j = int(np.flatnonzero(over)[0])
-                count = int(over.sum())
-                warnings.warn(
-                    (f"{count} warnings like this one in {N} designs: " if count > 1 else "")
-                    + f"support ({kind}): static design strain {strain[j]:.4g} exceeds the allowable strain "
-                    f"{allowable:g} (polyurethane creeps under sustained strain and heats under vibration; set "
-                    "support.allowable_strain to change the limit)",
-                    ValidityWarning,
-                    stacklevel=3,
-                )
+            self._warn_strain(strain, allowable, kind, N)
         elif kind == "explicit" and self.machine.support.thickness is not None:
             out[("support", "strain")] = mag / get("support.thickness")
         elif kind in _LAYERS:
