@@ -140,6 +140,15 @@ def test_lab_binary_58b_variants(tmp_path, crlf, big_endian, wrong_count):
     np.testing.assert_allclose(m.f_hz, 0.5 + 0.25 * np.arange(300))
 
 
+def test_a_58b_byte_count_warning_points_at_the_call_of_read_uff(tmp_path):
+    """The warning about a lab file's byte count names the user's line that read the file, not rbh's code."""
+    H = np.ones(8, dtype=np.complex64)
+    path = _lab_58b(tmp_path / "lab.unv", H, 0.5, 0.25, declared=H.size * 4)
+    with pytest.warns(rbh.errors.DataWarning, match="declares") as caught:
+        read_uff(path)
+    assert [w.filename for w in caught if "declares" in str(w.message)] == [__file__]
+
+
 def test_uff_unit_labels_and_sign_mapping(tmp_path):
     H = np.linspace(1, 2, 50) + 0.5j
     got, _ = read_uff(_lab_58b(tmp_path / "g.unv", H, 1.0, 1.0, num_label="g", den_label="kN"))

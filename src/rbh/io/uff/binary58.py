@@ -68,6 +68,7 @@ def _normalise(data: bytes) -> bytes:
                 warnings.warn(
                     f"UFF 58b: header declares {declared} bytes, the record layout gives {nbytes}; using the layout",
                     DataWarning,
+                    stacklevel=4,  # at the call of read_uff (via _read_raw); the writer's own use ignores it
                 )
             payload = data[body : body + nbytes]
             if len(payload) != nbytes:
