@@ -18,7 +18,7 @@ records (type 1) of a file.  Node, direction and unit information is kept:
 Binary 58b files from lab systems often differ from the specification in
 small ways: CR/LF line ends, a line break between the binary block and the
 closing ``-1``, a byte count that disagrees with the data, single precision,
-big-endian data.  Before pyuff parses such a file it is normalised here:
+big-endian data.  Before pyuff parses such a file it is normalised (:mod:`~rbh.io.uff.binary58`):
 each 58b block is cut by the *record* structure (its value count and
 precision from record 7), not by searching for ``-1`` (which binary data may
 contain), and rewritten exactly as the specification says.
@@ -32,7 +32,7 @@ file and renamed into place.  pyuff's binary writer records half the true
 byte count for complex data (issue ladisk/pyuff#91); the count is corrected
 after writing.  It also leaves a file handle open per binary dataset (pyuff
 2.5: ``_write58`` reopens the file in text mode for the closing ``-1`` and
-never closes that handle); :func:`_closing_pyuff_handles` closes it.
+never closes that handle); :func:`~rbh.io.uff.writer._closing_pyuff_handles` closes it.
 
 Where each part lives: :mod:`~rbh.io.uff.reader`, :mod:`~rbh.io.uff.writer`,
 :mod:`~rbh.io.uff.codes` (data types and unit labels, both ways) and
