@@ -36,7 +36,7 @@ keys, their rules, :meth:`ArrayBuilder.reason`),
 shear pad and the given coefficients, the assembly),
 :mod:`~rbh.study.variants.layers` (compression pads and bushings),
 :mod:`~rbh.study.variants.hertz` (a Hertz bearing),
-:mod:`~rbh.study.variants.checks` (static checks and warnings) and
+:mod:`~rbh.study.variants.static_checks` (static checks and warnings) and
 :mod:`~rbh.study.variants.plans` (the builder of a sweep plan).  This package
 re-exports their public names.
 """

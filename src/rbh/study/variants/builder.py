@@ -6,7 +6,7 @@ designs (the shear pad's eq. (6) here, layers in
 :mod:`~rbh.study.variants.layers`, a Hertz bearing in
 :mod:`~rbh.study.variants.hertz`), assembles the links' 2x2 blocks on the base
 system's DOFs, and gives the static checks and warnings of the one-design path
-(:mod:`~rbh.study.variants.checks`).  A design that breaks a rule is rebuilt by
+(:mod:`~rbh.study.variants.static_checks`).  A design that breaks a rule is rebuilt by
 the one-design path, which raises its usual error.
 """
 
@@ -17,7 +17,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from ...errors import InputError
-from .checks import StaticChecks
+from .static_checks import StaticChecks
 from .fields import (
     _ENTRY,
     _LAYERS,
