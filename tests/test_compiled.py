@@ -327,3 +327,15 @@ def test_a_read_only_install_without_a_user_cache_gives_the_numpy_path(tmp_path)
     assert float(err) < 1e-9
     if loaded == "False":  # the numpy path, said once
         assert "using the numpy kernels" in out.stderr
+
+
+@pytest.mark.parametrize("value", ["0", " 1 ", "", None])
+def test_the_mode_follows_the_environment_at_every_call(monkeypatch, value):
+    """RBH_COMPILED is read from os.environ's own store (not os.environ.get): a change at run time counts."""
+    if value is None:
+        monkeypatch.delenv("RBH_COMPILED", raising=False)
+    else:
+        monkeypatch.setenv("RBH_COMPILED", value)
+    assert compiled._mode() == os.environ.get("RBH_COMPILED", "").strip()
+    assert (compiled.kernels(0) is not None) == (compiled._mode() == "1")
+    assert compiled.available() == (compiled._mode() != "0")

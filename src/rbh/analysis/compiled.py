@@ -47,10 +47,25 @@ THRESHOLD = 1_000_000_000
 
 _STATE: dict = {}
 
+# os.environ.get costs ~3 us when the variable is unset (a KeyError raised and caught inside the Mapping),
+# as much as a quarter of a warm 2 000-point FRF; CPython's os.environ keeps the environment in a plain
+# dict (``_data``, encoded keys and values) that is read here directly, so that a change of RBH_COMPILED
+# at run time (tests, benchmarks) still takes effect at the next call.
+_ENV = getattr(os.environ, "_data", None)
+_KEY = os.environ.encodekey("RBH_COMPILED") if _ENV is not None and hasattr(os.environ, "encodekey") else None
+
+
+def _mode() -> str:
+    """RBH_COMPILED, stripped ('' when unset)."""
+    if _KEY is None:
+        return os.environ.get("RBH_COMPILED", "").strip()
+    raw = _ENV.get(_KEY)
+    return "" if raw is None else os.environ.decodevalue(raw).strip()
+
 
 def available() -> bool:
     """numba can be imported here and ``RBH_COMPILED`` is not ``0`` (numba itself is not imported)."""
-    if os.environ.get("RBH_COMPILED", "").strip() == "0":
+    if _mode() == "0":
         return False
     if "error" in _STATE:
         return False
@@ -71,7 +86,7 @@ def kernels(work: float):
         Size of the evaluation about to be made; below :data:`THRESHOLD` the
         compiled kernels are used only with ``RBH_COMPILED=1``.
     """
-    mode = os.environ.get("RBH_COMPILED", "").strip()
+    mode = _mode()
     if mode == "0":
         return None
     if "error" in _STATE or (mode != "1" and work < THRESHOLD):
