@@ -20,6 +20,8 @@ so that a repeated call costs only the evaluation over the frequencies.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from ..system import System
@@ -35,22 +37,35 @@ def _as_tuple(names) -> tuple:
     return (names,) if isinstance(names, str) else tuple(names)
 
 
-class _Undamped:
-    """Plan: the real modal sum of an undamped system."""
+class _SystemPlan:
+    """A plan that evaluates through its system, held by a weak reference.
+
+    The plan lives in the system's cache: a strong reference back would make
+    a cycle, and every fresh system (one per design in a loop) would wait for
+    the garbage collector instead of being freed when its last name goes.
+    """
 
     def __init__(self, system, in_idx, out_idx):
-        self.system, self.in_idx, self.out_idx = system, list(in_idx), list(out_idx)
+        self._system, self.in_idx, self.out_idx = weakref.ref(system), list(in_idx), list(out_idx)
+
+    @property
+    def system(self) -> System:
+        found = self._system()
+        if found is None:  # only the system's cache holds a plan; reaching here is a bug
+            raise RuntimeError("the system of this FRF plan no longer exists")
+        return found
+
+
+class _Undamped(_SystemPlan):
+    """Plan: the real modal sum of an undamped system."""
 
     def __call__(self, omega):
         # the state-space residues would leave a round-off imaginary part that blows up at the resonance
         return undamped_receptance(self.system, omega, self.in_idx, self.out_idx).astype(complex)
 
 
-class _Direct:
+class _Direct(_SystemPlan):
     """Plan: the direct solve at every frequency."""
-
-    def __init__(self, system, in_idx, out_idx):
-        self.system, self.in_idx, self.out_idx = system, list(in_idx), list(out_idx)
 
     def __call__(self, omega):
         return direct(self.system, omega, self.in_idx, self.out_idx)
