@@ -106,6 +106,16 @@ def test_scheduler_and_two_workers_by_address(serial, tmp_path):
             assert len(client.scheduler_info()["workers"]) == 2
             ds = sweep("paper", VARY, outputs=["modes", "peaks", "static"], chunk_size=4, client=client, progress=False)
         _same(ds, serial)
+        # the same cluster found through its scheduler file, from the command line (as on a batch queue)
+        from rbh.cli import main
+
+        out = tmp_path / "by-file.nc"
+        argv = ["sweep", "paper", "--chunk", "4", "--scheduler-file", str(scheduler_file), "--out", str(out)]
+        for key, text in VARY.items():
+            argv += ["--vary", f"{key}={text}"]
+        assert main(argv) == 0
+        with xr.open_dataset(out, engine="h5netcdf") as by_file:
+            _same(by_file.load(), serial)
     finally:
         for p in procs[::-1]:
             p.terminate()
@@ -172,3 +182,50 @@ def test_two_local_clusters_at_once_take_no_fixed_port():
             assert a.submit(sum, [1, 2], pure=False).result() == b.submit(sum, [1, 2], pure=False).result() == 3
     ports = [str(w.message) for w in caught if "already in use" in str(w.message)]
     assert not ports, ports
+
+
+@pytest.mark.parametrize(
+    ("content", "expected"),
+    [
+        (None, "No such file"),
+        ("not json {", "not JSON"),
+        ('{"id": "Scheduler-1"}', "an address such as tcp://host:8786"),
+        ('["tcp://127.0.0.1:8786"]', "an address such as tcp://host:8786"),
+        ('{"address": "127.0.0.1:8786"}', "an address such as tcp://host:8786"),
+        (b"\xff\xfe{", "not JSON"),
+    ],
+)
+def test_a_bad_scheduler_file_is_one_line_naming_the_option(tmp_path, capsys, monkeypatch, content, expected):
+    from rbh.cli import main
+
+    monkeypatch.setenv("RBH_PROGRESS", "0")
+    path = tmp_path / "scheduler.json"
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    elif content is not None:
+        path.write_text(content)
+    out = tmp_path / "s.nc"
+    code = main(
+        ["sweep", "paper", "--vary", "support.thickness=2 mm:3 mm:2", "--scheduler-file", str(path), "--out", str(out)]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert err[0].startswith("rbh: error: --scheduler-file:") and expected in err[0], err
+    assert not out.exists() and list(tmp_path.iterdir()) == ([path] if content is not None else [])
+
+
+def test_a_huge_scheduler_file_is_refused_before_reading(tmp_path):
+    path = tmp_path / "scheduler.json"
+    with path.open("wb") as f:
+        f.truncate(64 << 20)  # sparse: no memory or disk used
+    with pytest.raises(rbh.InputError, match="not a file of 67108864 bytes") as exc:
+        with client_for(scheduler_file=path):
+            pass
+    assert exc.value.field == "scheduler_file"
+
+
+def test_only_one_way_to_a_cluster(tmp_path):
+    with pytest.raises(rbh.InputError, match="one of `workers`, `scheduler` and `scheduler_file`, not 2") as exc:
+        with client_for(workers=2, scheduler_file=tmp_path / "scheduler.json"):
+            pass
+    assert exc.value.field == "workers"

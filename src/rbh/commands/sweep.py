@@ -66,6 +66,11 @@ def add_parser(sub):
     grp = p.add_mutually_exclusive_group()
     grp.add_argument("--workers", type=int, metavar="N", help="run on a local dask cluster of N processes")
     grp.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask cluster, e.g. tcp://host:8786")
+    grp.add_argument(
+        "--scheduler-file",
+        metavar="FILE",
+        help="run on the dask cluster whose scheduler wrote FILE (dask scheduler --scheduler-file FILE)",
+    )
     p.add_argument("--plot", metavar="FILE.png", help="line/contour plot of f1 and of --plot-var")
     p.add_argument(
         "--plot-var",
@@ -164,7 +169,7 @@ def run(args) -> int:
         p = plan(
             args.config, _vary(args.vary), outputs, args.combine, _pairs(args.pair), None, overrides, speeds, operating
         )
-        with client_for(args.workers, args.scheduler) as client:
+        with client_for(args.workers, args.scheduler, scheduler_file=args.scheduler_file) as client:
             ds = to_dataset(p, run_plan(p, args.chunk or CHUNK, client))
     except InputError as exc:
         if exc.field != "speeds_hz":

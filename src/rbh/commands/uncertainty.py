@@ -37,6 +37,11 @@ def add_parser(sub):
     grp = p.add_mutually_exclusive_group()
     grp.add_argument("--workers", type=int, metavar="N", help="run on a local dask cluster of N processes")
     grp.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask cluster, e.g. tcp://host:8786")
+    grp.add_argument(
+        "--scheduler-file",
+        metavar="FILE",
+        help="run on the dask cluster whose scheduler wrote FILE (dask scheduler --scheduler-file FILE)",
+    )
     p.add_argument(
         "--json", action="store_true", help="one JSON object on stdout (quantities, sobol, failure_probability)"
     )
@@ -56,7 +61,7 @@ def run(args) -> int:
     if args.seed is not None and args.seed < 0:
         raise InputError("--seed", args.seed, "an integer >= 0")
     overrides = [parse_override(text) for text in args.overrides]
-    with client_for(args.workers, args.scheduler) as client:
+    with client_for(args.workers, args.scheduler, scheduler_file=args.scheduler_file) as client:
         result = propagate(
             args.config, args.samples, args.sampling, args.seed, args.sobol_base, overrides=overrides, client=client
         )

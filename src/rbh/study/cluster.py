@@ -5,43 +5,91 @@ The serial run and the cluster run call the same chunk function
 raw config dict, overrides and settings; no closures), so their results are
 identical.  A :class:`dask.distributed.LocalCluster` on 127.0.0.1 is started
 for ``workers=N``; ``scheduler="tcp://host:8786"`` connects to a cluster the
-user already runs (its workers need rbh installed, and files the config
-names must be readable there; see docs/scale.md).
+user already runs, and ``scheduler_file="scheduler.json"`` to one whose
+scheduler wrote its address there (``dask scheduler --scheduler-file``, as
+batch-queue set-ups do).  Its workers need rbh installed, and files the
+config names must be readable there; see docs/scale.md.
 """
 
 from __future__ import annotations
 
 import contextlib
+import json
+from pathlib import Path
 from typing import Callable, Iterator, Sequence
 
 from ..errors import InputError
 
-__all__ = ["client_for", "map_chunks"]
+__all__ = ["client_for", "map_chunks", "scheduler_address"]
+
+
+def scheduler_address(scheduler_file) -> str:
+    """The address a dask scheduler wrote to its scheduler file (JSON with an ``address``).
+
+    Raises
+    ------
+    InputError
+        The file cannot be read, is not JSON, or names no address.
+    """
+    expected = "a dask scheduler file (JSON with the address the scheduler bound)"
+    path = Path(scheduler_file)
+    try:
+        if path.stat().st_size > 1 << 20:  # a scheduler file is a few hundred bytes
+            raise InputError("scheduler_file", str(path), f"{expected}, not a file of {path.stat().st_size} bytes")
+        found = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InputError("scheduler_file", str(path), f"{expected} ({exc.strerror or exc})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError("scheduler_file", str(path), f"{expected}; it is not JSON ({exc})") from None
+    address = found.get("address") if isinstance(found, dict) else None
+    if not isinstance(address, str) or "://" not in address:
+        raise InputError("scheduler_file", str(path), f"{expected} with an address such as tcp://host:8786")
+    return address
 
 
 @contextlib.contextmanager
-def client_for(workers: int | None = None, scheduler: str | None = None, timeout: str = "20s") -> Iterator:
-    """A dask client: a new LocalCluster of ``workers`` processes, or one connected to ``scheduler``.
+def client_for(
+    workers: int | None = None, scheduler: str | None = None, timeout: str = "20s", scheduler_file=None
+) -> Iterator:
+    """A dask client: a new LocalCluster of ``workers`` processes, or one connected to a running scheduler.
 
-    Yields None when neither is given (run here, serially).  ``timeout`` bounds the
-    wait for ``scheduler`` (dask retries a refused connection until then).
+    Parameters
+    ----------
+    workers : int, optional
+        Worker processes of a LocalCluster started on 127.0.0.1.
+    scheduler : str, optional
+        Address of a running scheduler, e.g. ``tcp://host:8786``.
+    timeout : str
+        Bound of the wait for a running scheduler (dask retries a refused
+        connection until then).
+    scheduler_file : str or Path, optional
+        The scheduler file of a running scheduler (its address is read there).
+
+    Yields None when none is given (run here, serially).
     """
-    if workers is not None and scheduler is not None:
-        raise InputError("workers", workers, "either `workers` or `scheduler`, not both")
-    if workers is None and scheduler is None:
+    asked = {"workers": workers, "scheduler": scheduler, "scheduler_file": scheduler_file}
+    given = [(name, v) for name, v in asked.items() if v is not None]
+    if len(given) > 1:
+        raise InputError(*given[0], f"one of `workers`, `scheduler` and `scheduler_file`, not {len(given)}")
+    if not given:
         yield None
         return
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:  # pragma: no cover - the [sweep] extra installs it
-        raise InputError("workers", workers, "dask[distributed] installed (pip install 'rbh[sweep]')") from None
+        raise InputError(*given[0], "dask[distributed] installed (pip install 'rbh[sweep]')") from None
+    if scheduler_file is not None:
+        scheduler = scheduler_address(scheduler_file)
+        field, value = "scheduler_file", str(scheduler_file)
+    else:
+        field, value = "scheduler", scheduler
     if scheduler is not None:
         if not isinstance(scheduler, str) or "://" not in scheduler:
             raise InputError("scheduler", scheduler, "an address such as tcp://127.0.0.1:8786")
         try:
             client = Client(scheduler, timeout=timeout)
         except (OSError, TimeoutError) as exc:
-            raise InputError("scheduler", scheduler, f"a reachable dask scheduler ({exc})") from None
+            raise InputError(field, value, f"a reachable dask scheduler at {scheduler} ({exc})") from None
         try:
             yield client
         finally:
