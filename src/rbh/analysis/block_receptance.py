@@ -231,13 +231,13 @@ class BlockReceptance:
         """
         got, ref = [], []
         probes = self.probe_frequencies()
-        for (p, terms), (D, locs) in zip(self._terms, self._blocks_D):
+        for (p, terms), (D, locs) in zip(self._terms, self._blocks_D, strict=True):
             for w in probes:
-                for t, (lo, li) in zip(terms, locs):
+                for t, (lo, li) in zip(terms, locs, strict=True):
                     got.append(_closed_at(p, t, w))
                     ref.append(_solve_at(D, lo, li, w))
         tol = rtol * (max(map(abs, ref)) if ref else 1.0)
-        return math.isfinite(tol) and all(abs(a - b) <= tol for a, b in zip(got, ref))
+        return math.isfinite(tol) and all(abs(a - b) <= tol for a, b in zip(got, ref, strict=True))
 
     def _compiled_expansion(self):
         """The self-checked modal expansion of the same DOFs (for the compiled sum), made once; None if refused."""
@@ -291,7 +291,7 @@ class BlockReceptance:
         x = w * w
         P = np.empty(nf, dtype=complex)
         N = np.empty(nf, dtype=complex)
-        for ((p4, p3, p2, p1, p0), terms), is_complex in zip(self._terms, self._complex):
+        for ((p4, p3, p2, p1, p0), terms), is_complex in zip(self._terms, self._complex, strict=True):
             if is_complex:
                 self._complex_group(w, x, P, N, (p4, p3, p2, p1, p0), terms, H)
                 continue

@@ -192,7 +192,7 @@ def run(args) -> int:
         "mode": p.mode,
         "varied": {
             k: {"min": float(c.min()), "max": float(c.max()), "count": int(c.size), "units": u}
-            for k, c, u in zip(p.keys, p.coords, p.units)
+            for k, c, u in zip(p.keys, p.coords, p.units, strict=True)
         },
         "outputs": summary(ds),
         "out": str(out_path) if out_path else None,
