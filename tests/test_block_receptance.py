@@ -13,6 +13,8 @@ import mpmath
 import numpy as np
 import pytest
 
+import rbh
+
 from rbh.analysis import block_receptance as block_module, modal_expansion, receptance as receptance_module
 from rbh.analysis.block_receptance import BlockReceptance
 from rbh.analysis.frf import receptance
@@ -237,7 +239,10 @@ def test_a_non_finite_model_is_not_taken():
     system = _chain(cs=np.inf)
     m, K, C, groups, real = modal_expansion._constant_lists(system)
     assert block_module.block_receptance(m, K, C, groups, [1], [3], real) is None
-    assert not isinstance(_plan_after(system), BlockReceptance)
+    # nor expanded or solved into NaN: refused, naming the link (tests/test_frf_kernel.py has the overflow)
+    with pytest.raises(rbh.InputError, match="finite support damping") as exc:
+        _plan_after(system)
+    assert exc.value.field == "support"
 
 
 def _plan_after(system):

@@ -265,6 +265,29 @@ def test_kept_grids_are_evaluated_in_blocks_and_joined(monkeypatch):
     assert np.max(np.abs(T - ks * H[:, 0, 0]) / np.abs(ks * H[:, 0, 0])) < RTOL
 
 
-def test_a_non_finite_model_is_not_expanded_but_solved_directly():
+def test_a_non_finite_model_is_not_expanded():
     system = _chain(cs=np.inf)
     assert modal_expansion.cached_expansion(system, [1], [3]) is None
+
+
+@pytest.mark.parametrize(
+    ("system", "field", "expected"),
+    [
+        (_chain(cs=np.inf), "support", "a value giving a finite support damping"),
+        (_chain(kb=np.inf), "bearing", "a value giving a finite bearing stiffness"),
+        # finite entries whose ratio overflows: (c/m)^2 = 1e622 (the quartic's closed form raised OverflowError)
+        (_chain(cs=1e308, mo=1e-3), "support", "would overflow floating point"),
+        (_chain(cs=1e3, mo=1e-300), "masses.m_o", "would overflow floating point"),
+        (_chain(cb=0.0, cs=0.0, ks=1e300, mo=1e-300), "masses.m_o", "would overflow floating point"),  # undamped
+        (_chain(K_complex=True, ks=1e200, mo=1e-200), "masses.m_o", "would overflow floating point"),  # hysteretic
+    ],
+)
+def test_a_model_that_overflows_is_refused_naming_the_field_never_nan(system, field, expected):
+    """A system built by hand that floating point cannot carry: one InputError, not a NaN or a traceback."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # and no RuntimeWarning of numpy on the way
+        with pytest.raises(rbh.InputError, match=expected) as exc:
+            receptance(system, OMEGA[:50], "y_i", "y_o")
+        assert exc.value.field == field
+        with pytest.raises(rbh.InputError, match=expected):
+            rbh.frf(system, "y_i", "y_o", np.linspace(0.0, 200.0, 11))

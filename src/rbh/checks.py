@@ -122,16 +122,21 @@ def check_system(system, machine=None) -> None:
     for j, dof in enumerate(system.dofs if not ok.all() else ()):  # the names only when one fails
         if not ok[j]:
             node = dof.split("_", 1)[1]
-            # a tiny mass or a huge link: blame whichever is farther from its usual scale
+            # the term that overflowed: k/m, or (c/m)^2 (then the damping is to blame, not the stiffness)
+            with np.errstate(all="ignore"):
+                by_damping = not (K[j, j] / m[j] >= (C[j, j] / m[j]) ** 2)
+            coef = C[j, j] if by_damping else K[j, j]
+            # a tiny mass or a huge link: blame whichever is farther from its usual scale (c enters squared)
             m_score = abs(math.log10(m[j]))
-            k_score = abs(math.log10(K[j, j])) if np.isfinite(K[j, j]) and K[j, j] > 0 else math.inf
-            if m_score >= k_score / 2:
+            c_score = abs(math.log10(coef)) if np.isfinite(coef) and coef > 0 else math.inf
+            if m_score >= (c_score if by_damping else c_score / 2):
                 field = _mass_field(node)
                 value = system.masses[node]
             else:
+                what = "damping" if by_damping else "stiffness"
                 link = max(
                     (lk for lk in system.links if node in (lk.a, lk.b)),
-                    key=lambda lk: np.abs(lk.stiffness(omega)).max(),
+                    key=lambda lk: np.abs(getattr(lk, what)(omega)).max(),
                 )
                 field = responsible_field(raw, _SECTION.get(link.name, link.name))
                 value = _given(raw, field)

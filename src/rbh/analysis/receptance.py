@@ -24,6 +24,7 @@ import weakref
 
 import numpy as np
 
+from ..checks import check_system
 from ..system import System
 from .block_receptance import checked_block_receptance
 from .direct_frf import direct
@@ -79,11 +80,17 @@ def _plan_and_evaluate(system: System, in_idx, out_idx, omega):
         return found, found(omega)
     H = None
     if is_undamped(system):
+        check_system(system)  # the eigen-decomposition would fail on an infinite stiffness
         found = _Undamped(system, in_idx, out_idx)
     elif system.is_constant:
         # the closed form where it applies, else the modal expansion (its probes evaluated with these frequencies)
         found, H = checked_block_receptance(system, in_idx, out_idx, omega)
         if found is None:
+            # The closed form refuses non-finite coefficients: a model that overflows (a system built
+            # by hand; Machine.system checks its own) is refused here with the field that made it so,
+            # before the expansion and the solve turn it into an OverflowError or a NaN.  Checked
+            # only off the fast path: the closed form's own test of its coefficients comes first.
+            check_system(system)
             found, H = cached_expansion(system, in_idx, out_idx, omega)
             found = found or _Direct(system, in_idx, out_idx)
     else:
