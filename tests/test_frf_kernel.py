@@ -291,3 +291,5 @@ def test_a_model_that_overflows_is_refused_naming_the_field_never_nan(system, fi
         assert exc.value.field == field
         with pytest.raises(rbh.InputError, match=expected):
             rbh.frf(system, "y_i", "y_o", np.linspace(0.0, 200.0, 11))
+        with pytest.raises(rbh.InputError, match=expected):
+            rbh.modal(system)

@@ -27,7 +27,7 @@ import numpy as np
 from .errors import InputError
 from .units import si_magnitude
 
-__all__ = ["MAX_FORCE", "MAX_RATE2", "check_frequency", "check_system", "responsible_field"]
+__all__ = ["MAX_FORCE", "MAX_RATE2", "check_frequency", "check_system", "ensure_checked", "responsible_field"]
 
 #: Largest k/m or (c/m)^2 accepted, (rad/s)^2.
 MAX_RATE2 = 1e100
@@ -154,6 +154,22 @@ def check_system(system, machine=None) -> None:
             f"a static load of at most {MAX_FORCE:.0e} N "
             "(larger forces overflow the stresses and strains derived from them)",
         )
+
+
+#: key in a system's cache: :func:`check_system` passed for it
+CHECKED = "check-system-passed"
+
+
+def ensure_checked(system, machine=None) -> None:
+    """:func:`check_system`, once per system (its cache remembers a pass).
+
+    For the analyses of a system built by hand (a :class:`~rbh.system.System`
+    from the Python API): :meth:`rbh.machine.Machine.system` checks its own
+    and marks them, so that they are not looked at twice.
+    """
+    if CHECKED not in system.cache:
+        check_system(system, machine)
+        system.cache[CHECKED] = True
 
 
 def constant_systems_ok(M, C, K):

@@ -139,7 +139,7 @@ class Machine(Travels):
         check, so that the user sees its error (:mod:`rbh.study.sweep`).
         """
         builder = REGISTRY.resolve("model", self.dofs)
-        from .checks import check_system, responsible_field
+        from .checks import ensure_checked, responsible_field
 
         try:
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # check_system judges the result
@@ -153,7 +153,7 @@ class Machine(Travels):
             ) from None
 
         if check:
-            check_system(system, self)  # finite and representable, once, naming the field that is not
+            ensure_checked(system, self)  # finite and representable, once, naming the field that is not
         return system
 
     def derive(self, overrides: Mapping[str, Any]) -> "Machine":

@@ -49,6 +49,7 @@ import warnings
 
 import numpy as np
 
+from ..checks import ensure_checked
 from ..errors import ModelWarning
 from ..system import System
 from .eigen import (  # noqa: F401  (re-exported: tests and callers import the helpers from here)
@@ -98,6 +99,7 @@ def modal(system: System) -> ModalResult:
     n = system.n
     if n == 0:
         return ModalResult([], [], info=dict(system.info))
+    ensure_checked(system)  # a hand-built system that overflows: its field named, not an eigen-solver error
     M = system.M
     notes = []
     exact_viscous = system.is_constant and np.all(system.K(0.0)[0].imag == 0)

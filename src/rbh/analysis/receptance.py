@@ -24,7 +24,7 @@ import weakref
 
 import numpy as np
 
-from ..checks import check_system
+from ..checks import ensure_checked
 from ..system import System
 from .block_receptance import checked_block_receptance
 from .direct_frf import direct
@@ -80,7 +80,7 @@ def _plan_and_evaluate(system: System, in_idx, out_idx, omega):
         return found, found(omega)
     H = None
     if is_undamped(system):
-        check_system(system)  # the eigen-decomposition would fail on an infinite stiffness
+        ensure_checked(system)  # the eigen-decomposition would fail on an infinite stiffness
         found = _Undamped(system, in_idx, out_idx)
     elif system.is_constant:
         # the closed form where it applies, else the modal expansion (its probes evaluated with these frequencies)
@@ -90,7 +90,7 @@ def _plan_and_evaluate(system: System, in_idx, out_idx, omega):
             # by hand; Machine.system checks its own) is refused here with the field that made it so,
             # before the expansion and the solve turn it into an OverflowError or a NaN.  Checked
             # only off the fast path: the closed form's own test of its coefficients comes first.
-            check_system(system)
+            ensure_checked(system)
             found, H = cached_expansion(system, in_idx, out_idx, omega)
             found = found or _Direct(system, in_idx, out_idx)
     else:
