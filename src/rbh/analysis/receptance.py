@@ -20,8 +20,11 @@ so that a repeated call costs only the evaluation over the frequencies.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
+from ..checks import ensure_checked
 from ..system import System
 from .block_receptance import checked_block_receptance
 from .direct_frf import direct
@@ -35,22 +38,35 @@ def _as_tuple(names) -> tuple:
     return (names,) if isinstance(names, str) else tuple(names)
 
 
-class _Undamped:
-    """Plan: the real modal sum of an undamped system."""
+class _SystemPlan:
+    """A plan that evaluates through its system, held by a weak reference.
+
+    The plan lives in the system's cache: a strong reference back would make
+    a cycle, and every fresh system (one per design in a loop) would wait for
+    the garbage collector instead of being freed when its last name goes.
+    """
 
     def __init__(self, system, in_idx, out_idx):
-        self.system, self.in_idx, self.out_idx = system, list(in_idx), list(out_idx)
+        self._system, self.in_idx, self.out_idx = weakref.ref(system), list(in_idx), list(out_idx)
+
+    @property
+    def system(self) -> System:
+        found = self._system()
+        if found is None:  # only the system's cache holds a plan; reaching here is a bug
+            raise RuntimeError("the system of this FRF plan no longer exists")
+        return found
+
+
+class _Undamped(_SystemPlan):
+    """Plan: the real modal sum of an undamped system."""
 
     def __call__(self, omega):
         # the state-space residues would leave a round-off imaginary part that blows up at the resonance
         return undamped_receptance(self.system, omega, self.in_idx, self.out_idx).astype(complex)
 
 
-class _Direct:
+class _Direct(_SystemPlan):
     """Plan: the direct solve at every frequency."""
-
-    def __init__(self, system, in_idx, out_idx):
-        self.system, self.in_idx, self.out_idx = system, list(in_idx), list(out_idx)
 
     def __call__(self, omega):
         return direct(self.system, omega, self.in_idx, self.out_idx)
@@ -64,11 +80,17 @@ def _plan_and_evaluate(system: System, in_idx, out_idx, omega):
         return found, found(omega)
     H = None
     if is_undamped(system):
+        ensure_checked(system)  # the eigen-decomposition would fail on an infinite stiffness
         found = _Undamped(system, in_idx, out_idx)
     elif system.is_constant:
         # the closed form where it applies, else the modal expansion (its probes evaluated with these frequencies)
         found, H = checked_block_receptance(system, in_idx, out_idx, omega)
         if found is None:
+            # The closed form refuses non-finite coefficients: a model that overflows (a system built
+            # by hand; Machine.system checks its own) is refused here with the field that made it so,
+            # before the expansion and the solve turn it into an OverflowError or a NaN.  Checked
+            # only off the fast path: the closed form's own test of its coefficients comes first.
+            ensure_checked(system)
             found, H = cached_expansion(system, in_idx, out_idx, omega)
             found = found or _Direct(system, in_idx, out_idx)
     else:
