@@ -256,7 +256,7 @@ class ArrayBuilder(HertzBearingArrays, LayerArrays, StaticChecks):
         K = np.zeros((N, n, n), dtype=complex if any(np.iscomplexobj(blocks[lk.name][0]) for lk in s.links) else float)
         for link in s.links:
             sa, sb = s._node_slice(link.a), s._node_slice(link.b)
-            for out, blk in zip((K, C), blocks[link.name]):
+            for out, blk in zip((K, C), blocks[link.name], strict=True):
                 if sa is not None:
                     out[:, sa, sa] += blk
                 if sb is not None:

@@ -49,5 +49,5 @@ def design_values(plan, start: int, stop: int) -> dict[str, np.ndarray]:
     idx = np.arange(start, stop)
     if plan.mode == "grid":
         sub = np.unravel_index(idx, plan.shape)
-        return {k: np.asarray(c, dtype=float)[s] for k, c, s in zip(plan.keys, plan.coords, sub)}
-    return {k: np.asarray(c, dtype=float)[idx] for k, c in zip(plan.keys, plan.coords)}
+        return {k: np.asarray(c, dtype=float)[s] for k, c, s in zip(plan.keys, plan.coords, sub, strict=True)}
+    return {k: np.asarray(c, dtype=float)[idx] for k, c in zip(plan.keys, plan.coords, strict=True)}
