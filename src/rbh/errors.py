@@ -20,9 +20,19 @@ a user can filter one kind::
 
 from __future__ import annotations
 
+import os
 import reprlib
+import sys
 
-__all__ = ["DataWarning", "InputError", "ModelWarning", "NumericalWarning", "RbhWarning", "ValidityWarning"]
+__all__ = [
+    "DataWarning",
+    "InputError",
+    "ModelWarning",
+    "NumericalWarning",
+    "RbhWarning",
+    "ValidityWarning",
+    "user_stacklevel",
+]
 
 #: how a value is echoed in a message: one line, whatever was given (a 100 000-character
 #: string or a 3 000-deep list is shortened, never echoed whole or recursed into)
@@ -51,6 +61,48 @@ class InputError(ValueError):
         self.expected = expected
         field = _ECHO.repr(field)[1:-1] if len(str(field)) > 200 else field
         super().__init__(f"{field}: got {_ECHO.repr(value)}, expected {expected}")
+
+
+#: rbh's own source files start with this (the directory of this package)
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
+
+
+def _is_rbh(frame) -> bool:
+    # by module as well as by file: a dataclass's generated __init__ has the file "<string>" but its
+    # class's module's globals, and it stands between a user's FRFData(...) and __post_init__'s warning
+    module = frame.f_globals.get("__name__", "")
+    return (
+        module == "rbh"
+        or module.startswith("rbh.")
+        or os.path.abspath(frame.f_code.co_filename).startswith(_PACKAGE_DIR)
+    )
+
+
+def user_stacklevel() -> int:
+    """The ``stacklevel`` that makes :func:`warnings.warn` name the line that called into rbh.
+
+    Call it as the argument of the warning, ``warnings.warn(text, DataWarning,
+    stacklevel=user_stacklevel())``: the warning is then reported at the caller
+    of rbh's outermost frame on the stack (the user's script, test or
+    notebook cell), however deep inside rbh it was raised.  A fixed number
+    cannot do that for code reached by several paths (a reader, a result's
+    constructor), and Python 3.12's ``skip_file_prefixes`` stops at the first
+    frame outside rbh, which is scipy's when an optimiser calls back into rbh.
+
+    Returns
+    -------
+    int
+        Frames from the function calling :func:`warnings.warn` (1) to the
+        caller of the outermost rbh frame.
+    """
+    frame = sys._getframe(1)  # the function that passes this to warnings.warn: level 1
+    level = outermost = 1
+    while frame is not None:
+        if _is_rbh(frame):
+            outermost = level
+        frame = frame.f_back
+        level += 1
+    return outermost + 1
 
 
 class RbhWarning(UserWarning):

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .errors import DataWarning, InputError
+from .errors import DataWarning, InputError, user_stacklevel
 
 __all__ = [
     "COHERENCE_TOLERANCE",
@@ -91,6 +91,7 @@ def clean_lines(f_hz, H, coherence, name: str):
             f"{name}: {int(bad.sum())} line{'s' if bad.sum() > 1 else ''} NaN, infinite or exactly zero "
             f"dropped (at {_lines_text(f, bad)})",
             DataWarning,
+            stacklevel=user_stacklevel(),
         )
         keep = ~bad
         f, h = f[keep], h[keep]
@@ -187,6 +188,7 @@ class FRFData:
                     f"{name} {self.label}: coherence outside [0, 1] by at most {np.max(np.abs(c[near] - np.clip(c[near], 0, 1))):.2g} "
                     f"at {int(near.sum())} lines (round-off within the tolerance {tol:g}): clipped",
                     DataWarning,
+                    stacklevel=user_stacklevel(),
                 )
             c[near] = np.clip(c[near], 0.0, 1.0)
             bad = ~np.isfinite(c) | (c > 1 + tol) | (c < -tol)
@@ -195,6 +197,7 @@ class FRFData:
                     f"{name} {self.label}: coherence physically meaningless (outside [0, 1] by more than "
                     f"{tol:g}) at {_lines_text(f, bad)}: refused if used (choose a band without them)",
                     DataWarning,
+                    stacklevel=user_stacklevel(),
                 )
             object.__setattr__(self, "coherence", c)
             object.__setattr__(self, "info", {**self.info, "_coherence_checked": True})

@@ -13,7 +13,7 @@ import warnings
 from pathlib import Path
 
 
-from ..errors import DataWarning, InputError
+from ..errors import DataWarning, InputError, user_stacklevel
 from ..identify.estimate import ESTIMATORS, WINDOWS, estimate_frf, signal_unit
 from ..identify.measured import MEASURABLE_KINDS
 from ..units import parse_quantity
@@ -193,6 +193,7 @@ def _overrides(option: str, given: str | None, file_unit: str | None, channel: s
             f"{option} {given} overrides the unit the file gives {channel} ({file_unit}): its samples "
             f"are read as {given}",
             DataWarning,
+            stacklevel=user_stacklevel(),
         )
 
 

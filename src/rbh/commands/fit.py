@@ -11,7 +11,7 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-from ..errors import InputError, NumericalWarning
+from ..errors import InputError, NumericalWarning, user_stacklevel
 from ..identify.fit import WEIGHTS, fit_frfs
 from ..identify.measured import MEASURABLE_KINDS, apply_mapping, parse_mapping
 from ..identify.parameters import PARAMETERS
@@ -171,7 +171,7 @@ def run(args) -> int:
         force_gain=False if args.no_force_gain else None,
     )
     for reason in result.reasons:
-        warnings.warn(f"not identified: {reason}", NumericalWarning)
+        warnings.warn(f"not identified: {reason}", NumericalWarning, stacklevel=user_stacklevel())
     if plot_path:
         result.plot(plot_path)
     if modal_plot:

@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from ..errors import DataWarning, InputError
+from ..errors import DataWarning, InputError, user_stacklevel
 from ..frfdata import KINDS, MEASURABLE_KINDS, FRFData, FRFSet, kind_power
 from ..io.signals import signal_unit
 from ..results import Result, finish_plot, plot_axes
@@ -171,6 +171,7 @@ def find_impacts(
                 f"the impact at t = {i0 / fs:.4g} s has less than one record ({nperseg / fs:.4g} s) of "
                 "data after it: not used",
                 DataWarning,
+                stacklevel=user_stacklevel(),
             )
             break
         seg = np.abs(force[start:end])
@@ -246,6 +247,7 @@ def _pretrigger_offsets(force: np.ndarray, hits, nperseg: int, fs: float) -> np.
             f"force offset {offsets.mean():.4g} (up to {100 * rel.max():.0f} % of the peak) removed from "
             "each impact record (the mean before its pulse)",
             DataWarning,
+            stacklevel=user_stacklevel(),
         )
     return offsets
 
@@ -557,7 +559,11 @@ def estimate_frf(
             f"at least {need} averages for a coherence and a variance (a longer record, more overlap or a coarser df)",
         )
     if window != "impact" and n_avg < 10:
-        warnings.warn(f"only {n_avg} averages: the coherence and the H estimate are noisy (aim for >= 10)", DataWarning)
+        warnings.warn(
+            f"only {n_avg} averages: the coherence and the H estimate are noisy (aim for >= 10)",
+            DataWarning,
+            stacklevel=user_stacklevel(),
+        )
 
     rho = _bin_correlation(w_resp)
     bin_factor = 1.0 + 2.0 * float(rho.sum())
@@ -575,7 +581,11 @@ def estimate_frf(
         Gfy = scale * np.mean(np.conj(Ff) * Fy, axis=0)
         keep = band & (Gff > 0) & (Gyy > 0) & (np.abs(Gfy) > 0)
         if not keep.all() and (band & ~keep).any():
-            warnings.warn(f"{name}: {int((band & ~keep).sum())} frequencies without signal dropped", DataWarning)
+            warnings.warn(
+                f"{name}: {int((band & ~keep).sum())} frequencies without signal dropped",
+                DataWarning,
+                stacklevel=user_stacklevel(),
+            )
         if keep.sum() < 2:
             raise InputError(name, "no frequencies with signal", "force and response with signal in the band")
         gff, gyy, gfy = Gff[keep], Gyy[keep], Gfy[keep]

@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis.modal import modal
-from ..errors import InputError, NumericalWarning
+from ..errors import InputError, NumericalWarning, user_stacklevel
 from ..frfdata import MEASURABLE_KINDS, FRFData
 from ..progress import Progress
 from ..results import Result, finish_plot, plot_axes
@@ -483,7 +483,7 @@ def fit_frfs(
     per_frf = _goodness(frf_list, fitted, fm.weights)
     new_notes = _fit_notes(per_frf, redchi, weight, frf_list)
     for note in new_notes:
-        warnings.warn(note, NumericalWarning)
+        warnings.warn(note, NumericalWarning, stacklevel=user_stacklevel())
     notes += new_notes
     uncertainty = _uncertainty_text(weight, gain, frfs, robust)
     mm, mm_err = None, ""

@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 
 from ..analysis.modal import modal
-from ..errors import NumericalWarning
+from ..errors import NumericalWarning, user_stacklevel
 from .fit_model import visible_modes
 
 __all__ = ["DAMPING_PARAMS", "FREQ_EXPONENT", "start_from_modes"]
@@ -45,7 +45,7 @@ def start_from_modes(param, names, x0, lower, upper, frfs, band):
             f"no mode identified by LSCF in {band[0]:g}-{band[1]:g} Hz: started from the configuration "
             "(try a band around the resonances, or rbh modal-fit to see the stabilisation diagram)"
         )
-        warnings.warn(note, NumericalWarning)
+        warnings.warn(note, NumericalWarning, stacklevel=user_stacklevel())
         return x0, note
     target = {0: np.log([m.f_n_hz for m in measured]), 1: np.log([m.zeta for m in measured])}
 
@@ -61,7 +61,7 @@ def start_from_modes(param, names, x0, lower, upper, frfs, band):
     group = [j for j, n in enumerate(names) if n in FREQ_EXPONENT or n in DAMPING_PARAMS]
     if not group:
         note = "none of the fitted parameters sets a natural frequency or damping: started from the configuration"
-        warnings.warn(note, NumericalWarning)
+        warnings.warn(note, NumericalWarning, stacklevel=user_stacklevel())
         return x0, note
     x = x0.copy()
     lo, hi = np.log(lower[group] / x[group]), np.log(upper[group] / x[group])
