@@ -67,7 +67,7 @@ def test_equilibrium_balances_the_load_and_agrees_with_scipy_root(make, clearanc
     assert np.max(np.hypot(Fx + loads[:, 0], Fy + loads[:, 1]) / scale) < 1e-9
     for j in range(0, 40, 13):  # an independent solver on a few cases
         sol = root(
-            lambda d: np.array(b.force(d[0], d[1], cages[j])) + loads[j],
+            lambda d, j=j: np.array(b.force(d[0], d[1], cages[j])) + loads[j],
             [dx[j] * 1.1, dy[j] * 0.9],
             method="hybr",
             options={"xtol": 1e-13},

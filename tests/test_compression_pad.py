@@ -64,7 +64,7 @@ def test_disc_pressure_against_a_numerical_radial_solution():
         R = D / 2
         b2 = 12 * G * Kc / t**2 * R**2  # (beta R)^2; q = p / (12 G R^2 / t^2) of rho = r / R
 
-        def f(rho, y):
+        def f(rho, y, b2=b2):
             return np.vstack([y[1], b2 * y[0] - 1.0])
 
         rho = np.linspace(0, 1, 400)

@@ -98,8 +98,8 @@ def reference(m, t):
         half = amp(nc) / math.sqrt(2)
         af = None  # no half-power point on one side inside the sweep (e.g. two close criticals): no AF
         if c["n1_hz"] is not None and c["n2_hz"] is not None:
-            n1 = brentq(lambda s: amp(s) - half, c["n1_hz"] - h, nc, xtol=1e-15, rtol=1e-15)
-            n2 = brentq(lambda s: amp(s) - half, nc, c["n2_hz"] + h, xtol=1e-15, rtol=1e-15)
+            n1 = brentq(lambda s, half=half: amp(s) - half, c["n1_hz"] - h, nc, xtol=1e-15, rtol=1e-15)
+            n2 = brentq(lambda s, half=half: amp(s) - half, nc, c["n2_hz"] + h, xtol=1e-15, rtol=1e-15)
             af = nc / (n2 - n1)
         sm = float(separation_margin(nc, *OPERATING))
         crit.append(60 * nc)
@@ -181,7 +181,7 @@ def test_direct_path_agrees_with_the_modal_path():
     assert b.info["designs_by_direct_solve"] == b.cat_index.size
     for key in ("foundation_force", "amplitude", "static_deflection", "strain"):
         np.testing.assert_allclose(a.metrics[key], b.metrics[key], rtol=RTOL, err_msg=key)
-    for x, y in zip(a.criticals, b.criticals):
+    for x, y in zip(a.criticals, b.criticals, strict=True):
         np.testing.assert_allclose(x, y, rtol=1e-8)
     np.testing.assert_array_equal(a.feasible, b.feasible)
     assert a.best == b.best
@@ -230,5 +230,5 @@ def test_block_solve_equals_the_dense_solve():
     for blocks in (None, "one 4x4"):
         for key in ("foundation_force", "amplitude", "static_deflection", "strain"):
             np.testing.assert_allclose(out["2x2"][key], out[blocks][key], rtol=RTOL, err_msg=key)
-        for x, y in zip(out["2x2"]["critical_rpm"], out[blocks]["critical_rpm"]):
+        for x, y in zip(out["2x2"]["critical_rpm"], out[blocks]["critical_rpm"], strict=True):
             np.testing.assert_allclose(x, y, rtol=1e-8)  # golden section: ~sqrt(eps) of a peak width

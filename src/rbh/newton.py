@@ -150,10 +150,12 @@ def solve(
         phi0 = float(scaled.sum())
         trial = {}
 
+        # backtrack() calls accept() within this iteration only: the loop's current x, dx, s, phi0 and
+        # trial are the ones meant (the B023 late binding cannot happen)
         def accept(t, rows):
-            trial["t"], trial["rJ"] = float(t[0]), fun(x + t[0] * dx)
+            trial["t"], trial["rJ"] = float(t[0]), fun(x + t[0] * dx)  # noqa: B023
             return np.array(
-                [float((_block_norms(trial["rJ"][0], blocks) / s).sum()) < (1.0 - sufficient * t[0]) * phi0]
+                [float((_block_norms(trial["rJ"][0], blocks) / s).sum()) < (1.0 - sufficient * t[0]) * phi0]  # noqa: B023
             )
 
         t = float(backtrack(accept, 1, max_halvings)[0])

@@ -483,11 +483,13 @@ class RollingBearing:
                 slope[flat] = -gnorm * step
             gnorm0 = np.hypot(gx, gy)
 
-            def accept(tp, rows):  # Armijo on the convex potential
-                trial, tgx, tgy, _ = evaluate(x[rows] + tp * px[rows], y[rows] + tp * py[rows], active[rows])
-                ok = trial <= energy[rows] + 1e-4 * tp * slope[rows]
+            # Armijo on the convex potential; backtrack() calls accept() within this iteration only, so
+            # the loop's current arrays are the ones meant (the B023 late binding cannot happen)
+            def accept(tp, rows):
+                trial, tgx, tgy, _ = evaluate(x[rows] + tp * px[rows], y[rows] + tp * py[rows], active[rows])  # noqa: B023
+                ok = trial <= energy[rows] + 1e-4 * tp * slope[rows]  # noqa: B023
                 # near the solution the energy change drowns in round-off: then a smaller residual decides
-                return ok | (np.hypot(tgx, tgy) <= (1 - 1e-4 * tp) * gnorm0[rows])
+                return ok | (np.hypot(tgx, tgy) <= (1 - 1e-4 * tp) * gnorm0[rows])  # noqa: B023
 
             t = newton.backtrack(accept, x.size, 60)
             dx[active] = x + t * px

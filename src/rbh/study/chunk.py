@@ -195,7 +195,7 @@ def _unbalance_constant(p: SweepPlan, machines, systems, M, C, K, idx, out: dict
 
     specs = [m.extras.get("unbalance") for m in machines]
     by_spec: dict = {}
-    for j, (machine, system, spec) in enumerate(zip(machines, systems, specs)):
+    for j, (machine, system, spec) in enumerate(zip(machines, systems, specs, strict=True)):
         if spec is None:
             raise InputError("unbalance", None, "an [unbalance] section in every variant")
         if spec.node not in system.nodes or spec.node in system.fixed:
@@ -276,8 +276,8 @@ def _iterated_modes(p: SweepPlan, systems, idx, out: dict) -> np.ndarray:
     M = np.stack([s.M for s in systems])
 
     def evaluate(omega):
-        K = np.stack([s.K(w) for s, w in zip(systems, omega)])
-        C = np.stack([s.C(w) for s, w in zip(systems, omega)])
+        K = np.stack([s.K(w) for s, w in zip(systems, omega, strict=True)])
+        C = np.stack([s.C(w) for s, w in zip(systems, omega, strict=True)])
         return K, C
 
     res = batch.iterated_modes(M, evaluate)
@@ -312,11 +312,20 @@ def _slow_design(p: SweepPlan, system, d: int, out: dict, modes: bool = True) ->
                 out["peak_amplitude"][d, j, r] = pk.amplitude
 
 
+def _node_q(system, disp: dict, node) -> np.ndarray:
+    """(x, y) displacement (m) of ``node`` from the free DOFs' ``disp``; the ground (None) and fixed nodes are at 0."""
+    from ..system import dof_names
+
+    if node is None or node in system.fixed:
+        return np.zeros(2)
+    x, y = dof_names(node)
+    return np.array([disp[x], disp[y]])
+
+
 def _static(p: SweepPlan, systems, out: dict) -> None:
     """Static deflection of every DOF (batched solve for linear links) and the links' checks."""
     from ..analysis import batch
     from ..analysis.static import static, system_link_force
-    from ..system import dof_names
 
     N = len(systems)
     q = np.zeros((N, p.n_dofs))
@@ -330,17 +339,10 @@ def _static(p: SweepPlan, systems, out: dict) -> None:
     deflection = {name: np.zeros(N) for name in dict.fromkeys(n for n, _ in p.link_checks)}
     for d, system in enumerate(systems):
         if linear[d]:
-            disp = dict(zip(system.dofs, q[d]))
-
-            def node_q(node):
-                if node is None or node in system.fixed:
-                    return np.zeros(2)
-                x, y = dof_names(node)
-                return np.array([disp[x], disp[y]])
-
+            disp = dict(zip(system.dofs, q[d], strict=True))
             states = {}
             for link in system.links:
-                delta = node_q(link.a) - node_q(link.b)
+                delta = _node_q(system, disp, link.a) - _node_q(system, disp, link.b)
                 force = system_link_force(link, delta)
                 states[link.name] = (delta, link.report(delta, force) if link.report else {})
         else:
