@@ -60,7 +60,7 @@ def test_poles_and_residues_match_eig(m, K, C):
     scale = np.max(np.abs(lam_ref))
     np.testing.assert_allclose(poles, lam_ref[idx], rtol=0, atol=1e-11 * scale)
     n = len(m)
-    for r, (x, j) in enumerate(zip(poles, idx)):
+    for r, (x, j) in enumerate(zip(poles, idx, strict=True)):
         got = np.array([[residue(r, x, lo, li) for li in range(n)] for lo in range(n)])
         ref = R_ref[j]
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * np.max(np.abs(R_ref)))

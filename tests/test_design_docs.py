@@ -27,7 +27,7 @@ def test_worked_example_numbers_are_current():
     block = doc.split(mod.START, 1)[1].split(mod.END, 1)[0].strip()
     a, b = mod.numbers_in(block), mod.numbers_in(fresh)
     assert len(a) == len(b), "docs/design.md is stale: run PYTHONPATH=src python docs/generate_design.py --write"
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=True):
         # 3-4 significant digits are printed: a last-digit change is round-off of a refined boundary
         assert x == pytest.approx(y, rel=5e-3, abs=1e-3), ("docs/design.md is stale", x, y)
     assert [w for w in block.split() if not w[0].isdigit()] == [w for w in fresh.split() if not w[0].isdigit()]

@@ -72,7 +72,7 @@ def test_defaults_are_the_6312_of_the_bearing_table():
 def test_default_bearing_is_the_one_of_the_hertz_model():
     """[bearing] designation = "6312" and the extended defaults describe one and the same bearing."""
     rolling = load_machine(EXAMPLES / "bearing_6312.toml").bearing.rolling
-    for a, b in zip(rolling.contacts, PAPER_BEARING.contacts):
+    for a, b in zip(rolling.contacts, PAPER_BEARING.contacts, strict=True):
         assert (a.R_x, a.R_y, a.E_prime, a.constant) == (b.R_x, b.R_y, b.E_prime, b.constant)
     assert rolling.K_n == PAPER_BEARING.K_n
 
@@ -210,7 +210,7 @@ def test_extra_modes_lie_far_above_the_band(over):
     in_band = [m for m in res.modes if m.f_n_hz <= 200.0]
     four_band = [m for m in modal(four(over).system()).modes if m.f_n_hz <= 200.0]
     assert len(in_band) == len(four_band)  # no added mode in 0-200 Hz
-    for a, b in zip(in_band, four_band):
+    for a, b in zip(in_band, four_band, strict=True):
         assert a.f_n_hz == pytest.approx(b.f_n_hz, rel=1e-3)
     # ball set + cage with i and o held still: a two-mass problem
     k = {n: me.link(n).stiffness.constant[0, 0] for n in ("inner-contact", "outer-contact", "cage")}

@@ -40,7 +40,7 @@ def _frfs(machine, seed, noise, duration=60.0):
 
 def _z(start, frfs, truth, **kw):
     res = fit_frfs(start, frfs, NAMES, band=(5, 400), show_progress=False, measured_modes=False, **kw)
-    return np.array([(p.value - t) / p.stderr for p, t in zip(res.params, truth)]), res
+    return np.array([(p.value - t) / p.stderr for p, t in zip(res.params, truth, strict=True)]), res
 
 
 @pytest.mark.slow

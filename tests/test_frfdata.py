@@ -9,6 +9,7 @@ import pytest
 import rbh
 from rbh.analysis.frf import KINDS as FRF_KINDS
 from rbh.analysis.frf import FRFResult, frf
+from rbh.errors import InputError
 from rbh.frfdata import KINDS, FRFData, FRFSet, as_frfs
 from rbh.identify.estimate import FRFEstimate, estimate_frf
 from rbh.identify.measured import MeasuredFRF
@@ -69,8 +70,8 @@ def test_model_measured_and_estimated_frfs_are_one_type(tmp_path):
     x = rng.standard_normal(8192)
     est = estimate_frf(x, {"a": np.convolve(x, [0.5, 0.3], "same")}, 1024.0, df=4.0)
     assert isinstance(est, FRFEstimate) and isinstance(est, FRFSet)
-    assert all(a is b for a, b in zip(as_frfs(est), est.frfs)) and est.kind == "receptance"
+    assert all(a is b for a, b in zip(as_frfs(est), est.frfs, strict=True)) and est.kind == "receptance"
     both = as_frfs([model, est])
     assert [m.label for m in both] == [m.label for m in pairs + est.frfs] and both[-1] is est.frfs[-1]
-    with pytest.raises(Exception):
+    with pytest.raises(InputError, match="kind"):
         FRFData(f, np.ones(f.size), "nonsense")

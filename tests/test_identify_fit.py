@@ -45,6 +45,19 @@ def _measure(machine, seed, duration=120.0, df=0.125, **kw):
     ).frfs
 
 
+def test_parameterisation_refuses_a_vector_of_another_length(start):
+    """A vector in `names` order must have one value each: a short one would leave the rest at the machine's."""
+    p = Parameterisation(start, ["k_pu", "eta"])
+    for values in ([p.initial[0]], [*p.initial, 1.0]):
+        for build in (p.system, p.check):
+            with pytest.raises(InputError, match=r"one value per parameter \(k_pu, eta\)"):
+                build(values)
+    # by name, a subset is a choice, not a mistake: the other parameter keeps the machine's value
+    K_eta, K0 = p.system({"eta": 2 * p.initial[1]}).K(0.0)[0], p.system(p.initial).K(0.0)[0]
+    np.testing.assert_allclose(K_eta.real, K0.real, rtol=1e-12)  # k_pu as configured
+    np.testing.assert_allclose(K_eta.imag, 2 * K0.imag, rtol=1e-12)  # the support's eta k doubled
+
+
 def test_parameterisation_matches_the_config_path(start):
     """Values set without re-reading the TOML give the same matrices as the same values through the config."""
     p = Parameterisation(start, ["k_pu", "eta", "k_b", "c_b", "m_o"])
@@ -61,7 +74,7 @@ def test_parameterisation_matches_the_config_path(start):
             "masses.m_o": theta[4],
         }
     ).system()
-    for a, b in zip(ours.constant_matrices(), ref.constant_matrices()):
+    for a, b in zip(ours.constant_matrices(), ref.constant_matrices(), strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-12)
     np.testing.assert_allclose([Parameterisation(start, []).value(n) for n in p.names], p.initial)
     # explicit support: k_pu scales the link, c_pu replaces its damping
@@ -171,7 +184,7 @@ def test_standard_errors_cover_the_truth(start, true_machine):
             show_progress=False,
             measured_modes=False,
         )
-        z.append([(p.value - t) / p.stderr for p, t in zip(res.params, truth)])
+        z.append([(p.value - t) / p.stderr for p, t in zip(res.params, truth, strict=True)])
     z = np.abs(np.array(z))
     within1, within2 = float(np.mean(z < 1)), float(np.mean(z < 2))
     assert 0.40 <= within1 <= 0.95, z
@@ -228,5 +241,5 @@ def test_four_parameter_fit_to_2000_points(start, true_machine):
     assert res.success
     # each estimate within 4 of its standard errors of the truth (a noisy 1-FRF fit; coverage is tested above)
     truth = _truth(true_machine, NAMES)
-    for p, t in zip(res.params, truth):
+    for p, t in zip(res.params, truth, strict=True):
         assert abs(p.value - t) < 4 * p.stderr, (p.name, p.value, t, p.stderr)

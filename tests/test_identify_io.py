@@ -38,7 +38,7 @@ def test_frf_uff_round_trip(tmp_path, binary):
     path = write_frf_uff(tmp_path / "x.uff", frfs, binary=binary)
     got, chans = read_uff(path)
     assert not chans and len(got) == 2
-    for a, b in zip(frfs, got):
+    for a, b in zip(frfs, got, strict=True):
         b = apply_mapping(b, {}, DEFAULT_NODES)
         assert (b.output, b.input, b.kind) == (a.output, a.input, a.kind)
         assert (b.response_node, b.response_dir) == (2 if a.output == "y_o" else 1, 2)
@@ -75,7 +75,7 @@ def test_binary_uff_write_and_read_close_every_file(tmp_path):
     leaks = [str(w.message) for w in caught if issubclass(w.category, ResourceWarning)]
     assert not leaks, leaks
     assert [(g.response_node, g.response_dir) for g in got] == [(2, 2), (1, 2), (2, 1)]
-    for a, b in zip(frfs, got):
+    for a, b in zip(frfs, got, strict=True):
         np.testing.assert_array_equal(b.H, a.H)  # doubles written and read back bit for bit
     # pyuff is left as it was found
     assert core._write58 is dataset_58._write58 and "open" not in vars(dataset_58)
@@ -188,7 +188,7 @@ def test_time_uff_round_trip(tmp_path, binary):
 def test_frf_csv_round_trip_and_rbh_frf_output(tmp_path, cli):
     frfs = [_frf("y_o", "y_i"), _frf("y_i", "y_i", seed=3)]
     got = read_frf_csv(write_frf_csv(tmp_path / "m.csv", frfs))
-    for a, b in zip(frfs, got):
+    for a, b in zip(frfs, got, strict=True):
         assert (b.output, b.input, b.kind, b.n_averages, b.exp_tau_s) == (a.output, a.input, a.kind, 12345, 0.217147241)
         np.testing.assert_allclose(b.H, a.H, rtol=1e-14)
         np.testing.assert_allclose(b.coherence, a.coherence, rtol=1e-14)
@@ -207,7 +207,7 @@ def test_generic_csv_magnitude_phase(tmp_path):
     f = np.arange(1, 11.0)
     H = (1 + 1j * f) * 1e-3
     text = "frequency [Hz],mag [g/N],phase [deg]\n" + "".join(
-        f"{a},{abs(h)},{np.degrees(np.angle(h))}\n" for a, h in zip(f, H)
+        f"{a},{abs(h)},{np.degrees(np.angle(h))}\n" for a, h in zip(f, H, strict=True)
     )
     (tmp_path / "g.csv").write_text(text)
     [m] = read_frf_csv(tmp_path / "g.csv", output="y_o", input="y_i")

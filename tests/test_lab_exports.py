@@ -54,7 +54,10 @@ def _one_line_error(code, err):
 
 def _write_time_csv(path, t_cells, force, accel, crlf=True):
     rows = ["t [s],force [N],a_y_o [m/s^2]"]
-    rows += [f"{tc},{float(np.float32(f)):.9g},{float(np.float32(a)):.9g}" for tc, f, a in zip(t_cells, force, accel)]
+    rows += [
+        f"{tc},{float(np.float32(f)):.9g},{float(np.float32(a)):.9g}"
+        for tc, f, a in zip(t_cells, force, accel, strict=True)
+    ]
     path.write_bytes(("\r\n" if crlf else "\n").join(rows).encode() + b"\r\n")
     return path
 
@@ -144,7 +147,9 @@ def test_coherence_round_off_is_clipped_and_meaningless_values_refused_only_in_b
     coh = np.full(f.size, 0.999)
     coh[::7] = 1.0002  # analyser round-off
     coh[f > 380] = 3.5  # junk far above 1, outside the band used
-    rows = ["f_hz,re [m/N],im [m/N],coherence"] + [f"{a},{b.real:.10g},{b.imag:.10g},{c}" for a, b, c in zip(f, H, coh)]
+    rows = ["f_hz,re [m/N],im [m/N],coherence"] + [
+        f"{a},{b.real:.10g},{b.imag:.10g},{c}" for a, b, c in zip(f, H, coh, strict=True)
+    ]
     path = tmp_path / "coh.csv"
     path.write_bytes("\r\n".join(rows).encode())
     with pytest.warns(RbhWarning) as rec:

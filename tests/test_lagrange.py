@@ -67,7 +67,7 @@ def test_symbolic_matrices_equal_numeric_assembly_for_random_parameters(name, ov
     # "full" gives every link entry its own symbol whatever its value, so one derivation serves every
     # random parameter set (deriving per trial repeated the same symbolic work, ~3 s each for "extended")
     eq = derive(base, structure="full")
-    for trial in range(3):
+    for _ in range(3):
         system = _randomised(base, rng)
         omega = 2 * np.pi * rng.uniform(1, 250)
         M, C, K = eq.numeric_matrices(eq.values(system, omega))
@@ -134,11 +134,11 @@ def test_potential_sees_only_the_symmetric_part_and_skew_part_is_circulatory():
     eq = derive(system, structure="full")
     q = eq.q
     u = sp.symbols(f"u0:{len(q)}")
-    Pi = eq.Pi.xreplace(dict(zip(q, u)))
+    Pi = eq.Pi.xreplace(dict(zip(q, u, strict=True)))
     H = sp.hessian(Pi, u)
     assert sp.simplify(H - (eq.K + eq.K.T) / 2) == sp.zeros(len(q), len(q))
     # the circulatory generalized forces are exactly minus the skew part times q
-    Qnc = sp.Matrix(eq.Q_nc).xreplace({c.diff(t): 0 for c in q}).xreplace(dict(zip(q, u)))
+    Qnc = sp.Matrix(eq.Q_nc).xreplace({c.diff(t): 0 for c in q}).xreplace(dict(zip(q, u, strict=True)))
     assert sp.simplify(Qnc + (eq.K - eq.K.T) / 2 * sp.Matrix(u)) == sp.zeros(len(q), 1)
 
 
@@ -150,8 +150,8 @@ def test_energy_balance_of_the_derived_equations():
     # accelerations from the equations of motion: M q'' = F - C q' - K q
     rhs = eq.F - eq.C * sp.Matrix([c.diff(t) for c in q]) - eq.K * sp.Matrix(q)
     acc = eq.M.inv() * rhs
-    dE = sp.diff(eq.T + eq.Pi, t).xreplace(dict(zip(qdd, acc)))
-    power = -2 * eq.R + sum(Qk * c.diff(t) for Qk, c in zip(eq.Q_ext, q))
+    dE = sp.diff(eq.T + eq.Pi, t).xreplace(dict(zip(qdd, acc, strict=True)))
+    power = -2 * eq.R + sum(Qk * c.diff(t) for Qk, c in zip(eq.Q_ext, q, strict=True))
     assert sp.expand(dE - power) == 0
 
 

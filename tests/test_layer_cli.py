@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -66,7 +67,7 @@ def test_layer_frequency_dependent_material_reports_properties_at_each_mode(cli)
     assert modes[-1]["storage_modulus_pa"] > modes[0]["storage_modulus_pa"]
     assert d["support"]["material"]["status"] == "typical, not measured"
     E = [s["storage_modulus_pa"] for s in d["spectrum"]]
-    assert all(b > a for a, b in zip(E, E[1:]))
+    assert len(E) == 5 and all(b > a for a, b in pairwise(E))
 
 
 def test_static_cli_warns_above_allowable_strain(cli):

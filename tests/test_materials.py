@@ -90,7 +90,7 @@ def test_temperature_shift_is_a_pure_translation_in_log_frequency(shift):
     E_hot, _ = hot.storage_and_loss(f)
     offsets = [
         brentq(lambda lf, target=e: ref.storage_and_loss([10**lf])[0][0] - target, -12, 12, xtol=1e-13) - math.log10(fi)
-        for fi, e in zip(f, E_hot)
+        for fi, e in zip(f, E_hot, strict=True)
     ]
     assert np.allclose(offsets, log_a, atol=1e-8)
     # no vertical shift: the limits and the loss peak height are unchanged

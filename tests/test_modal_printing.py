@@ -37,7 +37,7 @@ def test_printed_signs_match_the_closed_form_two_mass_shapes():
     ratios = [k_b / (k_b - m_i * w) for w in w2]
     lines = res.summary().splitlines()
     rows = [ln.split() for ln in lines[2 : 2 + len(res.modes)]]
-    for row, mode in zip(rows, res.modes):
+    for row, mode in zip(rows, res.modes, strict=True):
         d = row[4]
         xi, xo = (row[5], row[7]) if d == "x" else (row[6], row[8])
         expected = ratios[0] if mode.f_n_hz < 100 else ratios[1]

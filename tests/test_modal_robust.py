@@ -105,7 +105,7 @@ def test_non_symmetric_frequency_dependent_undamped():
     a, b, k0, m, alpha = 3.0e7, 1.2e7, 1.0e8, 140.0, 2.0e4
     res = modal(cross_mass(a, b, function=True))
     got = [u.f_hz for u in res.undamped]
-    for sign, f in zip((-1, 1), got):
+    for sign, f in zip((-1, 1), got, strict=True):
         kk = k0 + sign * np.sqrt(a * b)
         w = (alpha + np.sqrt(alpha**2 + 4 * m * kk)) / (2 * m)
         assert f == pytest.approx(w / (2 * np.pi), rel=1e-9)

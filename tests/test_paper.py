@@ -181,10 +181,10 @@ def test_hertz_check_stiffness_grows_as_cube_root_of_load(study):
 def test_bonded_layers_barely_shift_the_resonance(study):
     bl = study.checks["bonded_layers"]
     shear, *bonded = bl.values()
-    for row, ref in zip(shear, study.primary.rows):  # the shear pad is Table 2 itself
+    for row, ref in zip(shear, study.primary.rows, strict=True):  # the shear pad is Table 2 itself
         assert row["f_res_hz"] == pytest.approx(ref.f_res_hz, rel=1e-12)
     for layer in bonded:
-        for row, s in zip(layer[1:], shear[1:]):
+        for row, s in zip(layer[1:], shear[1:], strict=True):
             assert row["k_pu_y_n_per_m"] > 10 * s["k_pu_y_n_per_m"]
             assert -10.0 < row["shift_pct"] < 0.0
         # stiffness falls faster than 1/t

@@ -155,7 +155,8 @@ def test_repeated_pairs_are_pure_x_then_y(kp, frequency_dependent):
         own, other = ("x", "y") if j % 2 == 0 else ("y", "x")
         assert abs(m.shape[f"{other}_i"]) == 0.0 and abs(m.shape[f"{other}_o"]) == 0.0, (j, m.shape)
         assert max(abs(m.shape[f"{own}_i"]), abs(m.shape[f"{own}_o"])) == pytest.approx(1.0)
-    for u, (j, m) in zip(r.undamped, enumerate(r.undamped)):
+    assert len(r.undamped) == 4
+    for j, u in enumerate(r.undamped):
         own = "x" if j % 2 == 0 else "y"
         other = "y" if own == "x" else "x"
         assert u.shape[f"{other}_i"] == 0.0 and u.shape[f"{other}_o"] == 0.0

@@ -46,7 +46,7 @@ def test_margins_and_transmissibility_one_dof():
         assert p["amplification_factor"] == pytest.approx(1 / (2 * zeta))
     # 2x = 200 Hz is within 15 % of f_n = 134.5 Hz? no: 32.7 % -> fine; 1x = 100 Hz -> 34.5 %
     assert res.ok
-    for name, (f, t) in res.transmissibility.items():
+    for f, t in res.transmissibility.values():
         w = 2 * math.pi * f
         exact = math.sqrt((k**2 + (c * w) ** 2) / ((k - m * w**2) ** 2 + (c * w) ** 2))
         assert t == pytest.approx(exact, rel=1e-9)

@@ -29,7 +29,9 @@ def test_plot_sweep_draws_into_given_axes(line_sweep, tmp_path):
     assert (tmp_path / "given.png").read_bytes()[:4] == b"\x89PNG"
     # the panels hold the dataset's numbers, drawn in readable units: thickness in mm against f1 in Hz,
     # then the peak amplitude in um/N
-    for ax, name, scale, unit in zip(given, ["f_n_hz", "peak_amplitude_m_per_n"], [1.0, 1e6], ["[Hz]", "[um/N]"]):
+    for ax, name, scale, unit in zip(
+        given, ["f_n_hz", "peak_amplitude_m_per_n"], [1.0, 1e6], ["[Hz]", "[um/N]"], strict=True
+    ):
         (line,) = ax.lines
         np.testing.assert_allclose(line.get_xdata(), [2.0, 2.5, 3.0], rtol=1e-15)
         np.testing.assert_allclose(line.get_ydata(), variable_2d(line_sweep, name).values * scale, rtol=1e-15)

@@ -208,7 +208,7 @@ def test_two_mass_chain_closed_form():
         X2 = z1 * F / det
         sel = ds.isel({"support.k": j})
         amp = sel.unbalance_amplitude_m.values
-        for col, want in zip(range(4), (X1, X1, X2, X2)):
+        for col, want in zip(range(4), (X1, X1, X2, X2), strict=True):
             np.testing.assert_allclose(amp[:, col], np.abs(want), rtol=1e-10)
         np.testing.assert_allclose(sel.unbalance_force_foundation_n.values, np.abs(z2 * X2), rtol=1e-9)
         np.testing.assert_allclose(sel.unbalance_force_bearing_n.values, np.abs(z1 * (X1 - X2)), rtol=1e-9)

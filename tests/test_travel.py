@@ -263,7 +263,7 @@ def _same(a, b, path="") -> None:
         return
     if isinstance(a, (list, tuple)):
         assert type(a) is type(b) and len(a) == len(b), path
-        for j, (x, y) in enumerate(zip(a, b)):
+        for j, (x, y) in enumerate(zip(a, b, strict=True)):
             _same(x, y, f"{path}[{j}]")
         return
     if isinstance(a, dict):

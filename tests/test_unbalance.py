@@ -79,7 +79,7 @@ def test_anisotropic_bearing_gives_ellipses_and_two_criticals():
     major, minor, _ = res.orbit("i")
     assert np.all(minor[1:] < 0.999 * major[1:])
     assert len(res.criticals) == 2
-    for c, k in zip(res.criticals, (kx, ky)):
+    for c, k in zip(res.criticals, (kx, ky), strict=True):
         wn = math.sqrt(k / M_I)
         zeta = C_B / (2 * math.sqrt(k * M_I))
         # each direction is a single-mass system; the other direction's tail moves the peak a little

@@ -169,7 +169,7 @@ def test_a_registry_from_the_cache_converts_as_one_that_parsed_the_definitions(t
     assert platform.python_version() in slot.name and pint.__version__ in slot.name
     reference = _si_values(parsed)
     for ureg in (made, read):
-        for (text, _), got, want in zip(_TEXTS, _si_values(ureg), reference):
+        for (text, _), got, want in zip(_TEXTS, _si_values(ureg), reference, strict=True):
             assert math.isclose(got, want, rel_tol=1e-14), text
     # and the reference itself is right (independent values)
     assert reference[0] == pytest.approx(0.002, rel=1e-15)

@@ -42,7 +42,7 @@ def _both(name, overrides):
 @pytest.mark.parametrize("name, overrides", CASES)
 def test_variant_is_the_fully_read_variant(name, overrides):
     (m1, s1), (m2, s2), _, _ = _both(name, overrides)
-    for a, b in zip(s1.constant_matrices(), s2.constant_matrices()):
+    for a, b in zip(s1.constant_matrices(), s2.constant_matrices(), strict=True):
         assert a.dtype == b.dtype and np.array_equal(a, b)
     assert s1.dofs == s2.dofs and s1.fixed == s2.fixed and s1.static_load == s2.static_load
     assert s1.info == s2.info

@@ -52,7 +52,7 @@ def _grid(vary):
     """Every combination of the values of ``vary``: {key: (N,)} and the per-design override lists."""
     keys = list(vary)
     mesh = np.meshgrid(*[np.asarray(vary[k], float) for k in keys], indexing="ij")
-    values = {k: m.ravel() for k, m in zip(keys, mesh)}
+    values = {k: m.ravel() for k, m in zip(keys, mesh, strict=True)}
     N = mesh[0].size
     return values, [[(k, float(values[k][j])) for k in keys] for j in range(N)]
 
@@ -564,7 +564,7 @@ def test_pass_stiffness_is_the_one_bearing_analysis():
     load = np.array([[0.0, 300.0], [1000.0, 8000.0], [-5e4, 0.0], [0.0, 9000.0]])
     bearings = [
         dataclasses.replace(rolling, Z=int(z), element_diameter=float(d), clearance=2 * float(c))
-        for z, d, c in zip(Z, D, cr)
+        for z, d, c in zip(Z, D, cr, strict=True)
     ]
     K_n = np.array([b.K_n for b in bearings])
     for basis, cage in (("mean", None), ("cage_angle", 0.4)):

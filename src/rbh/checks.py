@@ -98,7 +98,7 @@ def check_system(system, machine=None) -> None:
     omega = _omegas(system, machine)
     for link in system.links:
         section = _SECTION.get(link.name, link.name)
-        for what, coef, unit in (("stiffness", link.stiffness, "N/m"), ("damping", link.damping, "N*s/m")):
+        for what, coef in (("stiffness", link.stiffness), ("damping", link.damping)):
             with np.errstate(all="ignore"):
                 # a constant coefficient is the same at every omega: look at it once
                 values = coef.constant if coef.is_constant else np.asarray(coef(omega))

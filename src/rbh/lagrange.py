@@ -489,12 +489,12 @@ def derive(system: System, load=None, structure: str = "auto", title: str = "") 
     forcing = {dof: dynamicsymbols(f"f_{dof}") for dof in system.dofs}
 
     terms, Q_ext, Q_nc, residual_eqs = [], [], [], []
-    for k, (qk, qdk, dof) in enumerate(zip(q, qd, system.dofs)):
+    for qk, qdk, dof in zip(q, qd, system.dofs, strict=True):
         inertia = sp.diff(sp.diff(T, qdk), t) - sp.diff(T, qk)
         dissip = sp.Add(*[sp.factor_terms(sp.diff(r, qdk)) for r in R_l])
         elastic = sp.Add(*[sp.factor_terms(sp.diff(p, qk)) for p in Pi_l])
         nc = sp.Integer(0)
-        for ls, f in zip(links, nc_l):
+        for ls, f in zip(links, nc_l, strict=True):
             jac = ls.delta.diff(qk)  # dDelta/dq_k: +e on node a, -e on node b
             nc += sp.factor_terms((jac.T * f)[0])
         ext = static[dof] + forcing[dof]
@@ -544,7 +544,7 @@ def _matrices(eqs, q):
     a1 = sp.symbols(f"_v0:{n}")
     a0 = sp.symbols(f"_u0:{n}")
     rep = {}
-    for c, s2, s1, s0 in zip(q, a2, a1, a0):
+    for c, s2, s1, s0 in zip(q, a2, a1, a0, strict=True):
         rep[c.diff(t, 2)] = s2
         rep[c.diff(t)] = s1
         rep[c] = s0

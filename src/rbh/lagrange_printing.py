@@ -91,7 +91,7 @@ class _TextStyle:
         return lines
 
     def vector(self, name, vec, dofs) -> list[str]:
-        return [f"{name} ="] + [f"  {d}: {self.expr(v)}" for d, v in zip(dofs, vec)]
+        return [f"{name} ="] + [f"  {d}: {self.expr(v)}" for d, v in zip(dofs, vec, strict=True)]
 
 
 class _LatexStyle:
@@ -210,7 +210,7 @@ def _render(eq, s) -> str:
             "",
         ]
         body = []
-        for d, (inertia, dissip, elastic, Qk) in zip(dofs, eq.terms):
+        for d, (inertia, dissip, elastic, Qk) in zip(dofs, eq.terms, strict=True):
             lhs = _join([s.expr(inertia), s.expr(dissip), s.expr(elastic)])
             body.append(rf"[{s.dof(d)}]\quad {lhs} &= {s.expr(Qk)} \\")
         body[-1] = body[-1].rstrip(" \\")
@@ -218,7 +218,7 @@ def _render(eq, s) -> str:
     else:
         out += [f"Lagrange's equations (eq. 5), d/dt(dT/dq_k') - dT/dq_k + dR/dq_k' + dPi/dq_k = Q_k, k = 1..{n}:"]
         w = max(len(d) for d in dofs) + 2
-        for d, (inertia, dissip, elastic, Qk) in zip(dofs, eq.terms):
+        for d, (inertia, dissip, elastic, Qk) in zip(dofs, eq.terms, strict=True):
             lhs = _join([s.expr(inertia), s.expr(dissip), s.expr(elastic)])
             out.append(f"  {('[' + d + ']').ljust(w)} {lhs} = {s.expr(Qk)}")
     out.append("")

@@ -67,8 +67,8 @@ class CsvTable:
         try:
             return np.array(self.rows, dtype=float).reshape(len(self.rows), len(self.columns))
         except ValueError:
-            for line, row in zip(self.lines, self.rows):
-                for c, cell in zip(self.columns, row):
+            for line, row in zip(self.lines, self.rows, strict=True):
+                for c, cell in zip(self.columns, row, strict=True):
                     try:
                         float(cell)
                     except ValueError:
@@ -82,7 +82,7 @@ class CsvTable:
         return np.array(
             [
                 parse_quantity(row[j], f"{self.field}:line {line}:{column}", dimension, **checks)
-                for line, row in zip(self.lines, self.rows)
+                for line, row in zip(self.lines, self.rows, strict=True)
             ],
             dtype=float,
         )
@@ -150,7 +150,7 @@ def read_csv_table(path, field: str) -> CsvTable:
                 _NOT_SHOWN,
                 f"{len(header)} cells, one per column of the header {_header(header)} (got {len(cells)})",
             )
-        empty = next((c for c, v in zip(header, cells) if not v), None)
+        empty = next((c for c, v in zip(header, cells, strict=True) if not v), None)
         if empty is not None:
             raise InputError(f"{field}:line {number}:{_shown(empty)}", _NOT_SHOWN, "a value in every cell")
         lines.append(number)

@@ -248,7 +248,7 @@ def _undamped_eig(K: np.ndarray, M: np.ndarray, project=None):
     w2 = np.zeros(n, dtype=complex if complex_out else float)
     phi = np.zeros((n, n), dtype=complex if complex_out else float)
     col = 0
-    for g, (w, f, _) in zip(_blocks(K), parts):
+    for g, (w, f, _) in zip(_blocks(K), parts, strict=True):
         w2[col : col + g.size] = w
         phi[g, col : col + g.size] = f
         col += g.size
@@ -303,7 +303,7 @@ def _classify_undamped(system: System, w2, phi):
     modes, unstable = [], []
     for j, w in enumerate(np.asarray(w2)):
         w = complex(w)
-        shape = dict(zip(system.dofs, phi[:, j].tolist()))
+        shape = dict(zip(system.dofs, phi[:, j].tolist(), strict=True))
         if w.imag == 0 and w.real >= -floor:
             modes.append(
                 UndampedMode(
@@ -340,7 +340,7 @@ def _effective(system: System, omega: float) -> tuple[np.ndarray, np.ndarray]:
 
 def _shape_dict(system: System, vec) -> dict:
     shape = {d: 0j for d in system.all_dofs}
-    for d, v in zip(system.dofs, vec):
+    for d, v in zip(system.dofs, vec, strict=True):
         shape[d] = complex(v)
     return shape
 

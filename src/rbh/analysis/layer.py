@@ -103,7 +103,7 @@ class LayerResult(Result):
                 "eta_x": float(k[0].imag / k[0].real),
                 "eta_y": float(k[1].imag / k[1].real),
             }
-            for f, E, k in zip(self.f_hz, self.E, kb)
+            for f, E, k in zip(self.f_hz, self.E, kb, strict=True)
         ]
         return {
             "analysis": "layer",
@@ -147,7 +147,7 @@ class LayerResult(Result):
                 float(k[0].imag / k[0].real),
                 float(k[1].imag / k[1].real),
             ]
-            for f, E, k in zip(self.f_hz, self.E, self.k_band)
+            for f, E, k in zip(self.f_hz, self.E, self.k_band, strict=True)
         ]
         return header, rows
 
@@ -261,7 +261,7 @@ def layer_report(machine, f_hz=None, reference_frequency_hz: float | None = None
         omega_n = 2 * np.pi * res.f_n_hz
         E_n = layer.material.youngs(omega_n)
         k_n = _link_dynamic(link, res.f_n_hz)
-        for j, (m, E, k) in enumerate(zip(res.modes, E_n, k_n), 1):
+        for j, (m, E, k) in enumerate(zip(res.modes, E_n, k_n, strict=True), 1):
             modes.append(
                 {
                     "mode": j,

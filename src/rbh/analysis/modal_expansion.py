@@ -117,7 +117,7 @@ def _eig(A: np.ndarray):
         if info != 0:
             return None
         wi = wi.tolist()
-        lam = [complex(a, b) for a, b in zip(wr.tolist(), wi)]
+        lam = [complex(a, b) for a, b in zip(wr.tolist(), wi, strict=True)]
         V = vr.tolist()
         j = 0
         while j < N:  # a complex pair is stored as (re, im) in columns j, j+1
@@ -411,7 +411,9 @@ def checked_expansion(lists, groups, real, in_idx, out_idx, omega=None):
             got, H = both[:3], both[3:]
         # in Python numbers (a few entries); a singular probe (inf) or a nan anywhere fails the check
         tol = SELF_CHECK_RTOL * (max(abs(b) for b in ref) or 1.0)
-        expansion.ok = math.isfinite(tol) and all(abs(a - b) <= tol for a, b in zip(got.ravel().tolist(), ref))
+        expansion.ok = math.isfinite(tol) and all(
+            abs(a - b) <= tol for a, b in zip(got.ravel().tolist(), ref, strict=True)
+        )
     return (expansion, H) if expansion.ok else (None, None)
 
 

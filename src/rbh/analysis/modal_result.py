@@ -258,7 +258,7 @@ class ModalResult(Result):
             fig, axes = plot_axes(
                 given, (n,), lambda f: f.subplots(n, 1, squeeze=False)[:, 0], figsize=(7, 3 + 0.6 * n)
             )
-            for ax, m in zip(axes, self.modes):
+            for ax, m in zip(axes, self.modes, strict=True):
                 dofs = list(m.shape)
                 # signed: the largest DOF is +1 and real, so Re gives the in/opposite-phase sign
                 values = [m.shape[d].real for d in dofs]

@@ -73,7 +73,7 @@ def _follow(start: int, s0: complex, v0: np.ndarray, solve, at, M, mac_min: floa
         mac = np.array([_mac(V[:, k], v_prev, M) for k in cand])
         if not cand or mac.max() < mac_min:
             return _Track(start, s_prev, v_prev, omega, it, lost=True)
-        best = [k for k, m in zip(cand, mac) if m >= mac.max() - 1e-6]
+        best = [k for k, m in zip(cand, mac, strict=True) if m >= mac.max() - 1e-6]
         j = min(best, key=lambda k: abs(s[k] - s_prev))
         new = at(s[j])
         s_prev, v_prev = complex(s[j]), V[:, j]
@@ -114,7 +114,7 @@ def _share_out(tracks: list, solve, M, mac_min: float) -> list:
             from scipy.optimize import linear_sum_assignment
 
             rows, cols = linear_sum_assignment(cost)
-            taken = {r: near[c] for r, c in zip(rows, cols) if -cost[r, c] >= mac_min}
+            taken = {r: near[c] for r, c in zip(rows, cols, strict=True) if -cost[r, c] >= mac_min}
         for r, b in enumerate(group):
             if r in taken:
                 b.s, b.vec = complex(s[taken[r]]), V[:, taken[r]]
@@ -171,7 +171,9 @@ def _iterated_undamped(system: System, notes: list):
             vec = (t.vec * (abs(big) / big)).real  # real already (eigh, or a real root of eig): drop the phase
             vec = vec / np.sqrt(vec @ M @ vec)
             undamped.append(
-                UndampedMode(float(np.sqrt(max(w2.real, 0.0)) / (2 * np.pi)), dict(zip(system.dofs, vec.tolist())))
+                UndampedMode(
+                    float(np.sqrt(max(w2.real, 0.0)) / (2 * np.pi)), dict(zip(system.dofs, vec.tolist(), strict=True))
+                )
             )
         else:
             if abs(w2.imag) <= _REAL_RTOL * abs(w2) + floor:
@@ -249,7 +251,7 @@ def _iterated_modes(system: System, starts, notes: list):
             cost = np.array([[-_mac(t.vec, V[:, k], M) for k in real] for t in rows])
             from scipy.optimize import linear_sum_assignment
 
-            for r, c in zip(*linear_sum_assignment(cost)):
+            for r, c in zip(*linear_sum_assignment(cost), strict=True):
                 k = real[c]
                 got[id(rows[r])] += 1
                 if not passive and _grows(lam[k], floor):

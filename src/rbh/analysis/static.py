@@ -142,7 +142,7 @@ def static(system: System) -> StaticResult:
     else:
         q, link_forces = np.linalg.solve(K0, f), {}
     disp = {d: 0.0 for d in system.all_dofs}
-    for d, v in zip(system.dofs, q):
+    for d, v in zip(system.dofs, q, strict=True):
         disp[d] = float(v)
 
     def node_q(node):
@@ -205,12 +205,12 @@ def _nonlinear_equilibrium(system: System, K0, f, laws):
 
     def residual(x):
         q = x[:n]
-        ev = [_evaluate_law(link, x[b]) for (link, _), b in zip(laws, blocks[1:])]
-        r1 = K_lin @ q + sum(B @ x[b] for B, b in zip(Bs, blocks[1:])) - f
-        r2 = [B.T @ q - d for B, (d, _) in zip(Bs, ev)]
+        ev = [_evaluate_law(link, x[b]) for (link, _), b in zip(laws, blocks[1:], strict=True)]
+        r1 = K_lin @ q + sum(B @ x[b] for B, b in zip(Bs, blocks[1:], strict=True)) - f
+        r2 = [B.T @ q - d for B, (d, _) in zip(Bs, ev, strict=True)]
         J = np.zeros((n + 2 * m, n + 2 * m))
         J[:n, :n] = K_lin
-        for B, (_, C), s in zip(Bs, ev, blocks[1:]):
+        for B, (_, C), s in zip(Bs, ev, blocks[1:], strict=True):
             J[:n, s] = B
             J[s, :n] = B.T
             J[s, s] = -C
@@ -222,7 +222,8 @@ def _nonlinear_equilibrium(system: System, K0, f, laws):
         f_scale = max(np.linalg.norm(f), max(np.linalg.norm(x[b]) for b in blocks[1:]))
         # the law's deflection d = B^T q - r2
         d_scale = max(
-            max(np.linalg.norm(B.T @ q - r[b]) for B, b in zip(Bs, blocks[1:])), float(np.abs(q).max(initial=0.0))
+            max(np.linalg.norm(B.T @ q - r[b]) for B, b in zip(Bs, blocks[1:], strict=True)),
+            float(np.abs(q).max(initial=0.0)),
         )
         return [f_scale] + [d_scale] * m
 
@@ -239,7 +240,7 @@ def _nonlinear_equilibrium(system: System, K0, f, laws):
     )
     if result.converged:
         x = result.x
-        return x[:n], {link.name: np.array(x[b], dtype=float) for (link, _), b in zip(laws, blocks[1:])}
+        return x[:n], {link.name: np.array(x[b], dtype=float) for (link, _), b in zip(laws, blocks[1:], strict=True)}
     raise InputError(
         "load",
         {d: v for d, v in system.static_load.items() if v},
@@ -263,11 +264,11 @@ def _check_static_stiffness(system: System, K0) -> None:
     j = bad[np.argmin(lam.real[bad])]
     u = (s * vec[:, j]).real
     u = u / np.abs(u).max()
-    moving = [d for d, v in zip(system.dofs, u) if abs(v) > 1e-6]
+    moving = [d for d, v in zip(system.dofs, u, strict=True) if abs(v) > 1e-6]
     nodes = {d.split("_", 1)[1] for d in moving}
     holders = [link.name for link in system.links if link.a in nodes or link.b in nodes] or ["no link"]
     kind = "singular" if abs(lam[j]) <= 1e-12 * scale or scale == 0 else "negative"
-    motion = ", ".join(f"{d}: {v:+.3g}" for d, v in zip(system.dofs, u) if abs(v) > 1e-6)
+    motion = ", ".join(f"{d}: {v:+.3g}" for d, v in zip(system.dofs, u, strict=True) if abs(v) > 1e-6)
     raise InputError(
         ", ".join(holders),
         f"a {kind} static stiffness K(0) along the motion ({motion})",

@@ -238,7 +238,7 @@ class UnbalanceResult(Result):
             cols += [major, minor, 2 * np.abs(self.X[n]), 2 * np.abs(self.Y[n])]
         header += ["force_bearing_n", "force_foundation_n"]
         cols += [self.force_bearing_n, self.force_foundation_n]
-        return header, [list(map(float, row)) for row in zip(*cols)]
+        return header, [list(map(float, row)) for row in zip(*cols, strict=True)]
 
     def summary(self) -> str:
         major = self.orbit(self.response_node)[0]
@@ -306,7 +306,7 @@ class UnbalanceResult(Result):
         ax2.plot(rpm, np.maximum(self.force_foundation_n, 1e-30), label="into the foundation")
         ax2.plot(rpm, np.maximum(self.force_bearing_n, 1e-30), ls="--", label="through the bearing")
         tops = [max(np.max(self.orbit(n)[0]) for n in self.nodes) * 1e6, float(np.max(self.force_foundation_n))]
-        for ax, top in zip((ax1, ax2), tops):
+        for ax, top in zip((ax1, ax2), tops, strict=True):
             ax.set_yscale("log")
             if top > 0:  # the response vanishes at rest: show five decades below the largest value
                 ax.set_ylim(top * 1e-5, top * 3)

@@ -113,7 +113,7 @@ def designations() -> dict[str, dict]:
     csv_table.require(COLUMNS)
     col = {c: csv_table.columns.index(c) for c in COLUMNS}
     table = {}
-    for line, cells in zip(csv_table.lines, csv_table.rows):
+    for line, cells in zip(csv_table.lines, csv_table.rows, strict=True):
         row = {c: cells[j] for c, j in col.items()}
 
         def number(name, scale=1.0, row=row, line=line):

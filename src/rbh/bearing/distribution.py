@@ -202,7 +202,9 @@ class BearingResult(Result):
                 "deflection_m": float(dl),
                 "load_n": float(q),
             }
-            for j, (a, ap, dl, q) in enumerate(zip(self.angles, self.approach, self.deflection, self.loads))
+            for j, (a, ap, dl, q) in enumerate(
+                zip(self.angles, self.approach, self.deflection, self.loads, strict=True)
+            )
         ]
         return {
             "analysis": "bearing",
@@ -261,7 +263,9 @@ class BearingResult(Result):
         header = ["index", "angle_deg", "approach_m", "deflection_m", "load_n"]
         rows = [
             [j, math.degrees(a) % 360.0, float(ap), float(dl), float(q)]
-            for j, (a, ap, dl, q) in enumerate(zip(self.angles, self.approach, self.deflection, self.loads))
+            for j, (a, ap, dl, q) in enumerate(
+                zip(self.angles, self.approach, self.deflection, self.loads, strict=True)
+            )
         ]
         return header, rows
 
@@ -296,7 +300,7 @@ class BearingResult(Result):
             f"ring displacement [{self.displacement[0]:.4e}, {self.displacement[1]:.4e}] m"
         )
         lines.append(f"{'j':>3} {'angle [deg]':>12} {'approach [m]':>14} {'deflection [m]':>15} {'load [N]':>12}")
-        for j, (a, ap, dl, q) in enumerate(zip(self.angles, self.approach, self.deflection, self.loads)):
+        for j, (a, ap, dl, q) in enumerate(zip(self.angles, self.approach, self.deflection, self.loads, strict=True)):
             lines.append(f"{j:>3} {math.degrees(a) % 360:>12.3f} {ap:>14.4e} {dl:>15.4e} {q:>12.5g}")
         z = self.load_zone
         lines.append(

@@ -389,7 +389,7 @@ def evaluate_designs(cat: Category, values_list: list[dict], operating, need_tem
         qs = cat.static_housing(k0)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RbhWarning)  # strain above the allowable: a constraint, not a warning
-            strains[sl] = [s.static_report(q, k * q)["strain"] for s, q, k in zip(sup, qs, k0)]
+            strains[sl] = [s.static_report(q, k * q)["strain"] for s, q, k in zip(sup, qs, k0, strict=True)]
         out["static_deflection"][sl] = np.hypot(qs[:, 0], qs[:, 1])
         if modal:
             amp, crit, qu, qo, ok = response_modal(cat, kc, cv)

@@ -42,7 +42,7 @@ def refine_boundaries(ci: int, cont, step: dict, refine: int, arrays, evaluate) 
         cat, vals, mets, viol, feas = arrays()
         lookup_f = {tuple(round(vals[v.key][i], 15) for v in cont): feas[i] for i in np.flatnonzero(cat == ci)}
         new = []
-        for (a, b, fa), m in zip(pairs, mids):
+        for (a, b, fa), m in zip(pairs, mids, strict=True):
             fm = lookup_f[tuple(round(x, 15) for x in m)]
             new.append((a, np.array(m), fa) if fm != fa else (np.array(m), b, fa))
         pairs = new

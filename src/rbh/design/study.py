@@ -403,7 +403,7 @@ def run_design(
     U = spec.moment_kg_m(machine.masses, hi)
     categories, cat_objs = [], []
     for combo in itertools.product(*[v.values for v in cats]) if cats else [()]:
-        label = dict(zip([v.key for v in cats], combo))
+        label = dict(zip([v.key for v in cats], combo, strict=True))
         m = _category_machine(machine.raw, label, bushing_radius, machine.source, machine.base_dir)
         for v in cont:
             if not hasattr(m.support, v.field_name) or not isinstance(getattr(m.support, v.field_name), (int, float)):
@@ -435,7 +435,11 @@ def run_design(
         if not pts:
             return
         res = evaluate_designs(
-            cat_objs[ci], [{v.field_name: x for v, x in zip(cont, p)} for p in pts], operating, need_T, method
+            cat_objs[ci],
+            [{v.field_name: x for v, x in zip(cont, p, strict=True)} for p in pts],
+            operating,
+            need_T,
+            method,
         )
         records["path"].extend(res["path"].tolist())
         records["cat"].extend([ci] * len(pts))

@@ -240,7 +240,7 @@ def _pretrigger_offsets(force: np.ndarray, hits, nperseg: int, fs: float) -> np.
         offsets.append(offset)
         prev_end = start + nperseg
     offsets = np.array(offsets)
-    peaks = np.array([float(np.max(np.abs(force[s:e] - o))) for (s, e), o in zip(hits, offsets)])
+    peaks = np.array([float(np.max(np.abs(force[s:e] - o))) for (s, e), o in zip(hits, offsets, strict=True)])
     rel = np.abs(offsets) / peaks
     if rel.max() > 0.01:
         warnings.warn(

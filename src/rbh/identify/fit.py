@@ -271,7 +271,7 @@ class FitResult(Result):
             lambda f: f.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2]}),
             figsize=(8, 6.5),
         )
-        for m, hf, h0 in zip(self.frfs, self.fitted, self.start):
+        for m, hf, h0 in zip(self.frfs, self.fitted, self.start, strict=True):
             (line,) = ax[0].semilogy(m.f_hz, np.abs(m.H), ".", ms=2.5, label=f"measured {m.label}")
             c = line.get_color()
             ax[0].semilogy(m.f_hz, np.abs(hf), "-", color=c, lw=1.5, label=f"fitted {m.label}")
@@ -454,7 +454,7 @@ def fit_frfs(
     Jp = J[:, :n]
     cond = float(np.linalg.cond(Jp / np.maximum(np.linalg.norm(Jp, axis=0), 1e-300)))
     flags = parameter_flags(names, u, theta, stderr, corr, lower, upper, dominant, (lo_band, hi_band))
-    for j, (nm, (fl, nt, at_bound)) in enumerate(zip(names, flags)):
+    for j, (nm, (fl, nt, at_bound)) in enumerate(zip(names, flags, strict=True)):
         out_params.append(
             FittedParameter(
                 nm,
@@ -581,7 +581,7 @@ def _start_and_bounds(param, names, start, bounds):
 def _goodness(frfs, fitted, weights) -> dict:
     """NRMSE and FRAC per FRF, and the NRMSE in the fit's weights (what the fit saw)."""
     per_frf = {}
-    for f, h, w in zip(frfs, fitted, weights):
+    for f, h, w in zip(frfs, fitted, weights, strict=True):
         nrmse = float(np.sqrt(np.sum(np.abs(h - f.H) ** 2) / np.sum(np.abs(f.H) ** 2)))
         wnrmse = float(np.sqrt(np.sum(np.abs(w * (h - f.H)) ** 2) / np.sum(np.abs(w * f.H) ** 2)))
         frac = float(abs(np.vdot(f.H, h)) ** 2 / (np.vdot(f.H, f.H).real * np.vdot(h, h).real))

@@ -161,19 +161,24 @@ class FRFModel:
         """Model FRFs (gain included), one array per measured FRF, in residual order."""
         u_theta, gain = self._split(u)
         _, invs = self._inverses(u_theta)
-        return [gain * fac * inv[:, o, i] for g, inv in zip(self.groups, invs) for (f, o, i, fac, w) in g.items]
+        return [
+            gain * fac * inv[:, o, i] for g, inv in zip(self.groups, invs, strict=True) for (f, o, i, fac, w) in g.items
+        ]
 
     def residual(self, u) -> np.ndarray:
         hs = self.model(u)
         items = [it for g in self.groups for it in g.items]
         r = np.concatenate(
-            [np.concatenate([(w * (h - f.H)).real, (w * (h - f.H)).imag]) for (f, o, i, fac, w), h in zip(items, hs)]
+            [
+                np.concatenate([(w * (h - f.H)).real, (w * (h - f.H)).imag])
+                for (f, o, i, fac, w), h in zip(items, hs, strict=True)
+            ]
         )
         if self.progress is not None:
             theta, _ = self._split(u)
             self.progress.update(
                 message=f"cost {0.5 * float(r @ r):.6g} at "
-                + ", ".join(f"{n}={v:.5g}" for n, v in zip(self.names, np.exp(theta)))
+                + ", ".join(f"{n}={v:.5g}" for n, v in zip(self.names, np.exp(theta), strict=True))
             )
         return r
 
@@ -188,11 +193,11 @@ class FRFModel:
             sp, sm = self.param.system(np.exp(up)), self.param.system(np.exp(um))
             mp, mm = _matrices(sp), _matrices(sm)
             col = []
-            for g, inv in zip(self.groups, invs):
+            for g, inv in zip(self.groups, invs, strict=True):
                 if mp is not None and mm is not None:
                     # dD/du = dK + s dC + s^2 dM with constant n x n differences; dH = -H dD H
-                    dM, dC, dK = ((a - b) / (2 * _STEP) for a, b in zip(mp, mm))
-                    for f, o, i, fac, w in g.items:
+                    dM, dC, dK = ((a - b) / (2 * _STEP) for a, b in zip(mp, mm, strict=True))
+                    for _f, o, i, fac, w in g.items:
                         a, b = inv[:, o, :], inv[:, :, i]
                         dh = (
                             -gain
@@ -206,7 +211,7 @@ class FRFModel:
                         col.append(np.concatenate([(w * dh).real, (w * dh).imag]))
                     continue
                 dD = (_dynamic(sp, g) - _dynamic(sm, g)) / (2 * _STEP)
-                for f, o, i, fac, w in g.items:
+                for _f, o, i, fac, w in g.items:
                     dh = -gain * fac * np.einsum("ka,kab,kb->k", inv[:, o, :], dD, inv[:, :, i])
                     col.append(np.concatenate([(w * dh).real, (w * dh).imag]))
             cols.append(np.concatenate(col))
@@ -214,7 +219,10 @@ class FRFModel:
             items = [it for g in self.groups for it in g.items]
             cols.append(
                 np.concatenate(
-                    [np.concatenate([(w * h).real, (w * h).imag]) for (f, o, i, fac, w), h in zip(items, self.model(u))]
+                    [
+                        np.concatenate([(w * h).real, (w * h).imag])
+                        for (f, o, i, fac, w), h in zip(items, self.model(u), strict=True)
+                    ]
                 )
             )
         return np.column_stack(cols)

@@ -214,7 +214,7 @@ def _normal_blocks(frfs: list[MeasuredFRF], max_order: int, dt: float, weights: 
     omega = frfs[0].omega
     z = np.exp(1j * omega[:, None] * dt * np.arange(max_order + 1)[None, :])  # (nf, n+1)
     blocks = []
-    for frf, w in zip(frfs, weights):
+    for frf, w in zip(frfs, weights, strict=True):
         X = w[:, None] * z
         Y = -(w * frf.H)[:, None] * z
         blocks.append((np.real(X.conj().T @ X), np.real(X.conj().T @ Y), np.real(Y.conj().T @ Y)))
@@ -336,7 +336,7 @@ def modal_fit(
         zeta = -lam.real / wn
         fn = wn / (2 * np.pi)
         ok = (zeta > 0) & (zeta < zeta_max) & (fn >= f0[0]) & (fn <= f0[-1])
-        current = list(zip(fn[ok], zeta[ok], lam[ok]))
+        current = list(zip(fn[ok], zeta[ok], lam[ok], strict=True))
         for f, z, l in current:
             s = any(abs(f - fp) <= tol_f * f and abs(z - zp) <= tol_zeta * z for fp, zp, _ in prev)
             stab.append((order, float(f), float(z), bool(s)))
@@ -365,7 +365,7 @@ def modal_fit(
         poles = [complex(-z * 2 * np.pi * f, 2 * np.pi * f * np.sqrt(1 - z * z)) for f, z, _ in candidates]
         coefs = {}
         model = {}
-        for m, w in zip(frfs, lsfd_weights):
+        for m, w in zip(frfs, lsfd_weights, strict=True):
             coefs[m.label], model[m.label] = _lsfd(m, poles, w)
         contrib = []
         for r, (f, z, _) in enumerate(candidates):
@@ -385,10 +385,10 @@ def modal_fit(
         drop = set(weak) if len(weak) > 3 else {min(weak, key=lambda r: contrib[r])}
         candidates = [c for r, c in enumerate(candidates) if r not in drop]
     # weighted (1/sigma or 1/|H|) relative misfit: noise far from resonance does not swamp it
-    num = sum(float(np.sum(np.abs(w * (model[m.label] - m.H)) ** 2)) for m, w in zip(frfs, lsfd_weights))
-    den = sum(float(np.sum(np.abs(w * m.H) ** 2)) for m, w in zip(frfs, lsfd_weights))
+    num = sum(float(np.sum(np.abs(w * (model[m.label] - m.H)) ** 2)) for m, w in zip(frfs, lsfd_weights, strict=True))
+    den = sum(float(np.sum(np.abs(w * m.H) ** 2)) for m, w in zip(frfs, lsfd_weights, strict=True))
     modes = []
-    for r, (f, z, n_st) in enumerate(candidates):
+    for r, (_f, _z, n_st) in enumerate(candidates):
         lam = poles[r]
         if tau:
             lam = complex(lam.real + 1.0 / tau, lam.imag)  # remove the window's added decay

@@ -269,16 +269,22 @@ class Parameterisation:
             changes = {"E": None, "nu": None, "eta": None, **changes}
         return replace(support, **changes)
 
+    def _by_name(self, values: Sequence[float] | Mapping[str, float]) -> Mapping[str, float]:
+        if isinstance(values, Mapping):
+            return values
+        if len(values) != len(self.names):  # a short vector would leave parameters at the machine's values
+            raise InputError(
+                "values", f"{len(values)} values", f"one value per parameter ({', '.join(self.names) or 'none'})"
+            )
+        return dict(zip(self.names, values, strict=True))
+
     def check(self, values: Sequence[float] | Mapping[str, float]) -> None:
         """Build the components at ``values`` once with their validity warnings (e.g. for the fitted values)."""
-        if not isinstance(values, Mapping):
-            values = dict(zip(self.names, values))
-        self._support(values)
+        self._support(self._by_name(values))
 
     def system(self, values: Sequence[float] | Mapping[str, float]) -> System:
         """The system with the parameters set to ``values`` (SI; a sequence in :attr:`names` order)."""
-        if not isinstance(values, Mapping):
-            values = dict(zip(self.names, values))
+        values = self._by_name(values)
         m = self.machine
         masses = dict(m.masses)
         for node in list(masses):

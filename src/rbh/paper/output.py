@@ -12,6 +12,7 @@ import json
 import os
 import shutil
 import tempfile
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -399,7 +400,7 @@ def report_markdown(study: PaperStudy) -> str:
     )
     laws = ch["damping_laws"]
     rising = all(
-        all(b["zeta_first_mode"] > a["zeta_first_mode"] for a, b in zip(rows[1:], rows[2:])) for rows in laws.values()
+        all(b["zeta_first_mode"] > a["zeta_first_mode"] for a, b in pairwise(rows[1:])) for rows in laws.values()
     )
     zeta_text = "; ".join(
         f"{law}: " + " → ".join(f"{x['zeta_first_mode']:.4f}" for x in rows[1:]) for law, rows in laws.items()
@@ -502,7 +503,9 @@ def report_markdown(study: PaperStudy) -> str:
         )
     layers = list(bl.values())
     ratio = [
-        b["k_pu_y_n_per_m"] / s["k_pu_y_n_per_m"] for bonded in layers[1:] for s, b in zip(layers[0][1:], bonded[1:])
+        b["k_pu_y_n_per_m"] / s["k_pu_y_n_per_m"]
+        for bonded in layers[1:]
+        for s, b in zip(layers[0][1:], bonded[1:], strict=True)
     ]
     add(
         f"\nBonded and compressed, the nearly incompressible polymer (ν = 0.49) is {min(ratio):.0f}-"

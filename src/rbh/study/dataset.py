@@ -19,11 +19,11 @@ def to_dataset(p: SweepPlan, arrays: Mapping[str, np.ndarray]):
 
     if p.mode == "grid":
         dims = list(p.keys)
-        coords = {k: (k, c, {"units": u}) for k, c, u in zip(p.keys, p.coords, p.units)}
+        coords = {k: (k, c, {"units": u}) for k, c, u in zip(p.keys, p.coords, p.units, strict=True)}
     else:
         dims = ["design"]
         coords = {"design": ("design", np.arange(p.size))}
-        coords.update({k: ("design", c, {"units": u}) for k, c, u in zip(p.keys, p.coords, p.units)})
+        coords.update({k: ("design", c, {"units": u}) for k, c, u in zip(p.keys, p.coords, p.units, strict=True)})
     shape = p.shape
     pair_names = [f"{o}/{i}" for o, i in p.pairs]
     coords["mode"] = ("mode", np.arange(1, p.n_dofs + 1))

@@ -157,7 +157,9 @@ def plan(
         raise InputError("vary", keys, "each key once")
     if mode == "paired" and len({c.size for c in coords}) != 1:
         raise InputError(
-            "vary", {k: c.size for k, c in zip(keys, coords)}, "the same number of values for every key (mode 'paired')"
+            "vary",
+            {k: c.size for k, c in zip(keys, coords, strict=True)},
+            "the same number of values for every key (mode 'paired')",
         )
     system = base.system()
     if pairs is None:
@@ -187,7 +189,7 @@ def plan(
 
         # on design 0: its [unbalance] may come from varied unbalance.* keys
         with derived_inputs(converted):
-            first = desc.machine_and_system([(k, o[0]) for k, o in zip(keys, ovs)])
+            first = desc.machine_and_system([(k, o[0]) for k, o in zip(keys, ovs, strict=True)])
         speeds, operating = check(*first, speeds_hz, operating)
         unbalance_attrs = attributes(first[0], keys, operating)
     elif speeds_hz is not None or operating is not None:

@@ -103,7 +103,7 @@ def plot_sweep(ds, variable: str | None = None, path=None, ax=None):
     )
     if speed_panel:
         _orbits_over_speed(axes[-1], ds)
-    for ax, name in zip(axes, names):
+    for ax, name in zip(axes[: len(names)], names, strict=True):  # the speed panel, if any, is the last
         da = variable_2d(ds, name)
         k0 = ds[keys[0]]
         fx, ux = display_scale(k0.attrs.get("units", ""), k0.values)

@@ -253,7 +253,7 @@ def _store_criticals(p, crit, idx, out: dict) -> None:
     """Criticals (per design, lists of dicts of batch_criticals) with the margins of ``rbh unbalance``."""
     from ..analysis.criticals import required_margin, separation_margin
 
-    for d, found in zip(idx, crit):
+    for d, found in zip(idx, crit, strict=True):
         out["n_criticals"][d] = len(found)
         for r, c in enumerate(found[: max_criticals(p)]):
             af = c["amplification_factor"]

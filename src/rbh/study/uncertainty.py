@@ -414,7 +414,7 @@ class UncertaintyResult:
             figsize=(4.2 * max(ncol, 1), 3.8),
         )
         stats = self.statistics()
-        for ax, q in zip(axes, names):
+        for ax, q in zip(axes[: len(names)], names, strict=True):  # then the Sobol panel, if any
             v = self.values[q][np.isfinite(self.values[q])]
             ax.hist(v, bins=min(50, max(10, v.size // 20)), color="tab:blue", alpha=0.8)
             for key, style in (("p05", ":"), ("p50", "-"), ("p95", ":")):
