@@ -53,10 +53,10 @@ def scipy_root_stiffness(b, load):
         e = load / np.hypot(*load)
         guess = (b.radial_clearance + (5 * np.hypot(*load) / (b.Z * b.K_n)) ** (2 / 3)) * e
         sol = root(
-            lambda d: np.array(b.force(d[0], d[1], cage)) + load,
+            lambda d, cage=cage: np.array(b.force(d[0], d[1], cage)) + load,
             guess,
             method="hybr",
-            jac=lambda d: -b.stiffness(d[0], d[1], cage),
+            jac=lambda d, cage=cage: -b.stiffness(d[0], d[1], cage),
             options={"xtol": 1e-12},
         )
         Ks.append(b.stiffness(sol.x[0], sol.x[1], cage))

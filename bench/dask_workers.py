@@ -79,7 +79,7 @@ def main(argv=None) -> int:
         best = dict.fromkeys(names, float("inf"))
         reference = None
         for _ in range(args.rounds):
-            for name, client in zip(names, runners):
+            for name, client in zip(names, runners, strict=True):
                 t0 = time.perf_counter()
                 ds = run(client)
                 best[name] = min(best[name], time.perf_counter() - t0)

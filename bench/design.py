@@ -139,11 +139,16 @@ def batched_designs(args):
         rows = []
         if before is not None:
             cat_b = before.Category(m, speeds, band, U)
-            rows.append(("before: dense batched direct solve", lambda: before.evaluate_designs(cat_b, ts, op, False)))
+            rows.append(
+                (
+                    "before: dense batched direct solve",
+                    lambda cat_b=cat_b: before.evaluate_designs(cat_b, ts, op, False),
+                )
+            )
         cat = after.Category(m, speeds, band, U)
-        rows.append(("after, method='direct'", lambda: after.evaluate_designs(cat, ts, op, False, "direct")))
+        rows.append(("after, method='direct'", lambda cat=cat: after.evaluate_designs(cat, ts, op, False, "direct")))
         label = "after: rbh.analysis.batch expansion" if cat.modal else "after: 2x2-block direct solve (auto)"
-        rows.append((label, lambda: after.evaluate_designs(cat, ts, op, False, "auto")))
+        rows.append((label, lambda cat=cat: after.evaluate_designs(cat, ts, op, False, "auto")))
         ref = None
         for label, fn in rows:
             c, w, out = _cpu(fn, repeat)
@@ -169,11 +174,11 @@ def batched_designs(args):
             study.Category, study.evaluate_designs = saved
 
     for name, m in (("paper_running", base), ("paper_running, constant E, eta", constant_layer(base))):
-        rows = [("before", lambda: run_before(m))] if before is not None else []
+        rows = [("before", lambda m=m: run_before(m))] if before is not None else []
         rows += [
             (
                 f"method={meth}",
-                lambda meth=meth: run_design(m, op, var, cons, ["foundation_force"], progress=False, method=meth),
+                lambda meth=meth, m=m: run_design(m, op, var, cons, ["foundation_force"], progress=False, method=meth),
             )
             for meth in ("direct", "auto")
         ]
@@ -205,9 +210,13 @@ def main(argv=None):
     print(f"{'speeds':>8} {'method':<34} {'points/s':>11} {'speed-up':>9}")
     for n in (200, 2000, 20000):
         speeds = np.linspace(0, 150, n)
-        t_loop, _, ref = best_of(lambda: per_speed_loop(system, spec, U, speeds), 1 if n > 2000 else repeat)
-        t_b, _, got = best_of(lambda: batched(system, spec, U, speeds), repeat)
-        t_full, _, _ = best_of(lambda: unbalance_response(system, spec, speeds, (2900 / 60, 3000 / 60)), repeat)
+        t_loop, _, ref = best_of(
+            lambda speeds=speeds: per_speed_loop(system, spec, U, speeds), 1 if n > 2000 else repeat
+        )
+        t_b, _, got = best_of(lambda speeds=speeds: batched(system, spec, U, speeds), repeat)
+        t_full, _, _ = best_of(
+            lambda speeds=speeds: unbalance_response(system, spec, speeds, (2900 / 60, 3000 / 60)), repeat
+        )
         err = np.max(np.abs(got - ref) / np.maximum(np.abs(ref), 1e-30))
         print(f"{n:>8} {'per-speed Python loop':<34} {n / t_loop:>11.4g} {1.0:>8.1f}x")
         print(f"{n:>8} {'batched kernel':<34} {n / t_b:>11.4g} {t_loop / t_b:>8.1f}x")
@@ -226,7 +235,10 @@ def main(argv=None):
     ):
         cpu = time.process_time()
         t, _, res = best_of(
-            lambda: run_design(machine, op, var, c, ["foundation_force"], grid=grid, refine=refine, progress=False), 1
+            lambda c=c, grid=grid, refine=refine: run_design(
+                machine, op, var, c, ["foundation_force"], grid=grid, refine=refine, progress=False
+            ),
+            1,
         )
         cpu = time.process_time() - cpu
         n = res.cat_index.size

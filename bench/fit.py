@@ -83,8 +83,8 @@ def main():
     t_o, _, est = best_of(ours, 5)
     t_s, _, ref = best_of(scipy_way, 5)
     acc = estimate_frf(test.force, chans, test.fs, nperseg=nper, kind="accelerance").frfs
-    d_h = max(float(np.max(np.abs(a.H - r[0][1:]) / np.abs(r[0][1:]))) for a, r in zip(acc, ref))
-    d_c = max(float(np.max(np.abs(a.coherence - r[1][1:]))) for a, r in zip(acc, ref))
+    d_h = max(float(np.max(np.abs(a.H - r[0][1:]) / np.abs(r[0][1:]))) for a, r in zip(acc, ref, strict=True))
+    d_c = max(float(np.max(np.abs(a.coherence - r[1][1:]))) for a, r in zip(acc, ref, strict=True))
     print(f"H1 + coherence, 2 channels x {test.force.size} samples, {est.settings['n_averages']} averages:")
     print(f"  rbh estimate_frf          {t_o * 1e3:8.1f} ms   1.0x")
     print(
@@ -111,7 +111,8 @@ def main():
     print(f"  naive (derive + rbh.frf, FD)  {t_n * 1e3:8.1f} ms   {t_n / t_f:.1f}x   {nfev_naive} evaluations")
     print(
         f"  max relative difference of the estimates: {np.max(np.abs(p_naive / ours_p - 1)):.1e}; "
-        f"error vs truth: " + ", ".join(f"{n} {100 * (v / t - 1):+.3f} %" for n, v, t in zip(NAMES, ours_p, truth))
+        f"error vs truth: "
+        + ", ".join(f"{n} {100 * (v / t - 1):+.3f} %" for n, v, t in zip(NAMES, ours_p, truth, strict=True))
     )
 
     # --- LSCF -----------------------------------------------------------------------------------------
@@ -121,7 +122,8 @@ def main():
         f"LSCF + LSFD, 2 FRFs x {est.frfs[0].band(5, 400).f_hz.size} points, orders 2-40: {t_m * 1e3:.1f} ms; "
         + "; ".join(
             f"f_n {m.f_n_hz:.3f} Hz (exact {f:.3f}), zeta {m.zeta:.5f} (exact {z:.5f})"
-            for m, f, z in zip(mf.modes, exact.f_n_hz[[0, 2]], exact.zeta[[0, 2]])
+            # LSCF may find fewer or more modes than the two visible ones: print the pairs there are
+            for m, f, z in zip(mf.modes, exact.f_n_hz[[0, 2]], exact.zeta[[0, 2]], strict=False)
         )
     )
 

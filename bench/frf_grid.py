@@ -62,17 +62,17 @@ def main(sizes=(2_000, 200_000, 2_000_000)):
     for n in sizes:
         w = 2 * np.pi * np.linspace(0, 200, n)
         repeat = 20 if n <= 10_000 else 3
-        tw, tc, H1 = best(lambda: receptance(system, w, "y_i", "y_o"), repeat)
+        tw, tc, H1 = best(lambda w=w: receptance(system, w, "y_i", "y_o"), repeat)
         ModalExpansion.BLOCK = 10**9
         try:
-            ow, oc, H2 = best(lambda: receptance(system, w, "y_i", "y_o"), repeat)
+            ow, oc, H2 = best(lambda w=w: receptance(system, w, "y_i", "y_o"), repeat)
         finally:
             ModalExpansion.BLOCK = block
         assert np.array_equal(H1, H2)
         print(f"{n:>9} {'paper, expansion in blocks of ' + str(block):<44} {n / tw:>11.3e} {n / tc:>11.3e}")
         print(f"{n:>9} {'paper, expansion in one block':<44} {n / ow:>11.3e} {n / oc:>11.3e}")
         receptance(bushing, w, "y_i", "y_o")
-        bw, bc, _ = best(lambda: receptance(bushing, w, "y_i", "y_o"), repeat)
+        bw, bc, _ = best(lambda w=w: receptance(bushing, w, "y_i", "y_o"), repeat)
         kept = direct_frf.CACHE_POINTS[0] <= n <= direct_frf.CACHE_POINTS[1]
         what = "grid kept" if kept else f"blocks of {direct_frf.BLOCK}, law evaluated"
         print(f"{n:>9} {'Zener bushing, direct (' + what + ')':<44} {n / bw:>11.3e} {n / bc:>11.3e}")

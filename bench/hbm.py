@@ -320,7 +320,7 @@ def time_integration(model, r, frequencies, eps_target, x14):
     sigma = min(m.zeta * 2 * math.pi * m.f_n_hz for m in modes.modes)
     t_decay = math.log(1.0 / eps_target) / sigma
     errs, cpu = [], 0.0
-    for f, a14 in zip(frequencies, x14):
+    for f, a14 in zip(frequencies, x14, strict=True):
         c0 = time.process_time()
         res = simulate(model, max(t_decay, 10 / f), 0.0, forcing_frequency_hz=f, rtol=1e-8)
         cpu += time.process_time() - c0
@@ -416,7 +416,7 @@ def main(argv=None):
     freqs = [25.0, 40.0, 55.0, 61.4, 75.0, 100.0, 140.0, 180.0]
     freqs = [f for f in freqs if r.f_hz.min() <= f <= r.f_hz.max()]
     a7, a14 = reference(model, r, freqs)
-    e7 = [abs(a - b) / b for a, b in zip(a7, a14)]
+    e7 = [abs(a - b) / b for a, b in zip(a7, a14, strict=True)]
     target = max(e7)
     for eps in (1e-3, 3e-4, 1e-4, 3e-5, 1e-5):
         t_ti, eti, t_decay, sigma = time_integration(model, r, freqs, eps, a14)
@@ -427,7 +427,7 @@ def main(argv=None):
         if max(eti) <= target:
             break
     print(f"{'f [Hz]':>7} {'peak y_i (H=14) [m]':>20} {'err HBM H=7':>12} {'err time int.':>14}")
-    for f, a, x, y in zip(freqs, a14, e7, eti):
+    for f, a, x, y in zip(freqs, a14, e7, eti, strict=True):
         print(f"{f:>7.1f} {a:>20.6e} {x:>12.2e} {y:>14.2e}")
     t_hbm = cpu_curve / len(r)
     print(

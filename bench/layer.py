@@ -62,8 +62,8 @@ def main(n_points=2001):
     print(f"layer stiffness k*(f), {n_points} frequencies; best of repeated runs; numpy {np.__version__}")
     print(f"  {'layer':<38} {'vectorised /s':>14} {'loop /s':>12} {'speed-up':>9} {'max rel diff':>13}")
     for name, layer in layers():
-        tv, _, kv = best_of(lambda: layer.directional_stiffness(w), 20)
-        tl, _, kl = best_of(lambda: np.array([layer.directional_stiffness(np.array([x]))[0] for x in w]), 3)
+        tv, _, kv = best_of(lambda layer=layer: layer.directional_stiffness(w), 20)
+        tl, _, kl = best_of(lambda layer=layer: np.array([layer.directional_stiffness(np.array([x]))[0] for x in w]), 3)
         diff = np.max(np.abs(kv - kl) / np.abs(kl))
         print(f"  {name:<38} {n_points / tv:>14.3e} {n_points / tl:>12.3e} {tl / tv:>8.1f}x {diff:>13.2e}")
 

@@ -70,9 +70,10 @@ def main() -> None:
         machines = [base.derive({"support.thickness": t}) for t in loop_t]
         systems = [m.system() for m in machines]
 
-        def loop():
+        def loop(machines=machines, systems=systems):
             return [
-                unbalance_response(s, m.extras["unbalance"], speeds, masses=m.masses) for m, s in zip(machines, systems)
+                unbalance_response(s, m.extras["unbalance"], speeds, masses=m.masses)
+                for m, s in zip(machines, systems, strict=True)
             ]
 
         w, c, ref = timed(loop, a.repeat)
@@ -81,7 +82,9 @@ def main() -> None:
         n_end = a.variants if name == "paper" else len(loop_t)
         vals = thick if name == "paper" else loop_t
         w, c, ds = timed(
-            lambda: sweep(name, {"support.thickness": vals}, outputs=["unbalance"], overrides=over, speeds_hz=speeds),
+            lambda name=name, vals=vals, over=over: sweep(
+                name, {"support.thickness": vals}, outputs=["unbalance"], overrides=over, speeds_hz=speeds
+            ),
             a.repeat,
         )
         per(f"{name}: sweep() end to end ({n_end})", (w, c), n_end)
@@ -99,12 +102,15 @@ def main() -> None:
             M, C, K = (np.tile(X, (reps, 1, 1))[: a.variants] for X in (M, C, K))
             F = np.zeros((a.variants, speeds.size, 4), dtype=complex)
             F[:, :, 0], F[:, :, 1] = 1.0, -1j
-            w, c, _ = timed(lambda: batch.synchronous_response(M, C, K, 2 * np.pi * speeds, F), a.repeat)
+            w, c, _ = timed(
+                lambda M=M, C=C, K=K, F=F: batch.synchronous_response(M, C, K, 2 * np.pi * speeds, F), a.repeat
+            )
             per(f"{name}: kernel batch.synchronous_response ({a.variants})", (w, c), a.variants)
             from rbh.analysis.synchronous import solve_synchronous
 
             w, c, _ = timed(
-                lambda: solve_synchronous(M[:, None], K[:, None], C[:, None], 2 * np.pi * speeds, F), a.repeat
+                lambda M=M, C=C, K=K, F=F: solve_synchronous(M[:, None], K[:, None], C[:, None], 2 * np.pi * speeds, F),
+                a.repeat,
             )
             per(f"{name}: batched numpy.linalg.solve of the whole 4x4 D ({a.variants})", (w, c), a.variants)
         end_row = rows[rows.index(loop_row) + 1]

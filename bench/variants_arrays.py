@@ -92,7 +92,7 @@ def main(argv=None) -> int:
             machine = rbh.config.machine_and_system(raw)[0]
             assert variants.ArrayBuilder.reason(machine, list(vary)) is None, label
 
-            def run():
+            def run(raw=raw, vary=vary):
                 return sweep(raw, vary, progress=False)
 
             run()  # warm-up (imports, compiled kernels), not timed

@@ -428,7 +428,9 @@ def block_modes() -> str:
         max(masses["i"], masses["o"]) / min(masses["r"], masses["c"]),
     )
     shifts = [
-        abs(a.f_n_hz / b.f_n_hz - 1) for a4, ae in ((r4, re_), (r4r, re_r)) for a, b in zip(_system_modes(ae), a4.modes)
+        abs(a.f_n_hz / b.f_n_hz - 1)
+        for a4, ae in ((r4, re_), (r4r, re_r))
+        for a, b in zip(_system_modes(ae), a4.modes, strict=True)
     ]
     system_f = ", ".join(f"{m.f_n_hz:.0f}" for m in r4.modes[::2])
     cage, ball = _added_mode(re_, "c"), _added_mode(re_, "r")
@@ -580,7 +582,7 @@ def same_to_printed_precision(old: str, new: str) -> bool:
     old_words, new_words = _NUMBER.split(old), _NUMBER.split(new)
     if old_words != new_words:
         return False
-    for a, b in zip(_NUMBER.findall(old), _NUMBER.findall(new)):
+    for a, b in zip(_NUMBER.findall(old), _NUMBER.findall(new), strict=True):
         if a == b:
             continue
         if abs(float(a) - float(b)) > 1.01 * max(_last_digit(a), _last_digit(b)):

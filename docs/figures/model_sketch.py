@@ -37,7 +37,7 @@ def _spring(ax, x0, y0, x1, y1, n=6, w=0.12, **kw):
     for j, sj in enumerate(s[1:-1]):
         pts.append(p0 + sj * d + (w if j % 2 == 0 else -w) * nrm)
     pts += [p0 + 0.8 * d, p1]
-    xs, ys = zip(*pts)
+    xs, ys = zip(*pts, strict=True)
     ax.plot(xs, ys, **kw)
 
 
@@ -49,12 +49,12 @@ def _dashpot(ax, x0, y0, x1, y1, **kw):
     t = d / np.hypot(*d)
     nrm = np.array([-t[1], t[0]])
     a, b = p0 + 0.4 * d, p0 + 0.55 * d
-    ax.plot(*zip(p0, b), **kw)
-    ax.plot(*zip(p0 + 0.6 * d, p1), **kw)
+    ax.plot(*zip(p0, b, strict=True), **kw)
+    ax.plot(*zip(p0 + 0.6 * d, p1, strict=True), **kw)
     for s in (-1, 1):
-        ax.plot(*zip(a + s * 0.1 * nrm, b + 0.1 * d + s * 0.1 * nrm), **kw)
-    ax.plot(*zip(a - 0.1 * nrm, a + 0.1 * nrm), **kw)
-    ax.plot(*zip(b - 0.07 * nrm, b + 0.07 * nrm), lw=3, color=kw.get("color", "k"))
+        ax.plot(*zip(a + s * 0.1 * nrm, b + 0.1 * d + s * 0.1 * nrm, strict=True), **kw)
+    ax.plot(*zip(a - 0.1 * nrm, a + 0.1 * nrm, strict=True), **kw)
+    ax.plot(*zip(b - 0.07 * nrm, b + 0.07 * nrm, strict=True), lw=3, color=kw.get("color", "k"))
 
 
 def draw():
