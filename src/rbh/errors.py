@@ -16,6 +16,9 @@ a user can filter one kind::
 
     warnings.simplefilter("ignore", rbh.errors.ValidityWarning)
     warnings.simplefilter("error", rbh.errors.NumericalWarning)
+
+A warning is reported at the user's line that called into rbh (their script,
+test or notebook cell): rbh passes ``stacklevel=user_stacklevel()``.
 """
 
 from __future__ import annotations
