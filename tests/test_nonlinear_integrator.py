@@ -1,6 +1,7 @@
 """The shooting's own DOP853 loop (rbh.nonlinear.integrator) against closed forms and scipy's solve_ivp.
 
-Independent references: the closed-form response of a forced, damped
+Independent references: the order conditions of the Runge-Kutta tableau
+read from scipy's public ``DOP853`` class, the closed-form response of a forced, damped
 linear oscillator (state, dense output, crossing times), scipy's DOP853 at
 rtol 1e-10 on the bearing orbit with its contact changes, and the shot set
 of the stability policy with Hill's estimate computed at every point of its
@@ -17,12 +18,52 @@ from scipy.optimize import brentq
 
 import rbh
 from rbh.nonlinear import build_model
-from rbh.nonlinear.integrator import HermiteDense, integrate_piecewise
+from rbh.nonlinear.integrator import HermiteDense, dop853_tableau, integrate_piecewise
 from rbh.nonlinear.response import harmonic_balance_problem
 from rbh.nonlinear.shooting import shoot
 from rbh.nonlinear.stability import HILL_WINDOW, STABILITY_TOL, floquet_multipliers, hill_multipliers, stability
 
 FORCED = Path(__file__).resolve().parents[1] / "examples" / "hbm_forced_clearance.toml"
+
+
+# ----- the tableau: scipy's public DOP853 class attributes, checked by the order conditions -----------------
+def test_the_tableau_read_from_scipy_satisfies_the_order_conditions():
+    """Rows of A sum to C; the weights integrate t^k exactly for k < 8 (order 8), the error pairs 5 and 3."""
+    s, A, B, C, E3, E5 = dop853_tableau()
+    assert s == 12 and A.shape == (12, 12) and E3.shape == E5.shape == (13,)
+    assert np.all(np.triu(A) == 0)  # explicit
+    assert np.max(np.abs(A.sum(axis=1) - C)) < 1e-14
+    assert abs(B.sum() - 1) < 1e-14
+    for k in range(8):
+        assert abs(B @ C**k - 1 / (k + 1)) < 1e-14, k
+    # and not for k = 8 (the quadrature conditions stop at the order: the check can fail)
+    assert abs(B @ C**8 - 1 / 9) > 1e-5
+    # one more family of order conditions, B A C^k = 1 / ((k + 1)(k + 2)), for k < 7
+    for k in range(7):
+        assert abs(B @ (A @ C**k) - 1 / ((k + 1) * (k + 2))) < 1e-14, k
+    # the embedded weights B - E (the 13th stage is the right-hand side at the step's end) are of order 5 and 3
+    for E, order in ((E5, 5), (E3, 3)):
+        b = np.append(B, 0.0) - E
+        nodes = np.append(C, 1.0)
+        assert all(abs(b @ nodes**k - 1 / (k + 1)) < 1e-14 for k in range(order)), order
+        assert abs(b @ nodes**order - 1 / (order + 1)) > 1e-4, order
+
+
+def test_a_scipy_without_the_public_coefficients_is_a_clear_error():
+    class Moved:  # a DOP853 class that no longer carries its tableau
+        n_stages = 12
+        A = np.zeros((12, 12))
+
+    with pytest.raises(ImportError, match=r"lacks B, C, E3, E5.*scipy"):
+        dop853_tableau(Moved)
+
+    class Reshaped(Moved):
+        B = C = np.zeros(12)
+        E3 = E5 = np.zeros(12)
+
+    with pytest.raises(ImportError, match=r"E3 \(12,\) \(expected \(13,\)\)"):
+        dop853_tableau(Reshaped)
+
 
 # ----- a forced, damped linear oscillator m q'' + c q' + k q = F cos(w t): closed form ---------------------
 M1, C1, K1, F1, W1 = 2.0, 0.3, 50.0, 1.5, 3.0

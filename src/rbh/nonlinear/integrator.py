@@ -8,9 +8,10 @@ objects, dense-output objects, the initial-step selection at every restart
 after a contact change), so this module runs the same scheme without it:
 
 * Dormand and Prince's 8(5,3) pair (the coefficients of scipy's DOP853, read
-  from scipy; Hairer, Norsett, Wanner, *Solving Ordinary Differential
-  Equations I*, 2nd ed., Springer 1993, II.5 and II.10), with the same
-  error norm and step-size controller as scipy's ``DOP853``;
+  from the public class attributes of ``scipy.integrate.DOP853``; Hairer,
+  Norsett, Wanner, *Solving Ordinary Differential Equations I*, 2nd ed.,
+  Springer 1993, II.5 and II.10), with the same error norm and step-size
+  controller as scipy's ``DOP853``;
 * contact changes: after every accepted step the gaps are evaluated at its
   end; where one changed sign, its root in the step is located on the
   quintic Hermite interpolant of the displacement (values, velocities and
@@ -34,17 +35,66 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop
+from scipy.integrate import DOP853
 from scipy.optimize import brentq
 
-__all__ = ["HermiteDense", "PiecewiseRun", "integrate_piecewise"]
+__all__ = ["HermiteDense", "PiecewiseRun", "dop853_tableau", "integrate_piecewise"]
 
-_S = _dop.N_STAGES  # 12 stages; the 13th is the right-hand side at the step's end (first same as last)
-_A = _dop.A[:_S, :_S]
-_B = _dop.B
-_C = _dop.C[:_S]
-_E3 = _dop.E3
-_E5 = _dop.E5
+#: the public class attributes of ``scipy.integrate.DOP853`` the loop needs (scipy >= 1.11 has them all)
+TABLEAU_ATTRIBUTES = ("n_stages", "A", "B", "C", "E3", "E5")
+
+
+def dop853_tableau(solver=DOP853) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The Butcher tableau of Dormand and Prince's 8(5,3) pair as scipy's ``DOP853`` class carries it.
+
+    Parameters
+    ----------
+    solver : type
+        The solver class to read (``scipy.integrate.DOP853``; a parameter so
+        that the error for a scipy without these attributes can be tested).
+
+    Returns
+    -------
+    n_stages : int
+        Stages of one step (12; the right-hand side at the step's end is
+        the first stage of the next, "first same as last").
+    A : ndarray (n_stages, n_stages)
+        Stage coefficients (strictly lower triangular).
+    B : ndarray (n_stages,)
+        Weights of the 8th-order solution.
+    C : ndarray (n_stages,)
+        Nodes.
+    E3, E5 : ndarray (n_stages + 1,)
+        Error estimators of 3rd and 5th order (the last entry weighs the
+        right-hand side at the step's end).
+
+    Raises
+    ------
+    ImportError
+        The class lacks one of the attributes (a scipy that changed them):
+        the message names the missing ones and the scipy version.
+    """
+    missing = [name for name in TABLEAU_ATTRIBUTES if not hasattr(solver, name)]
+    if missing:
+        import scipy
+
+        raise ImportError(
+            f"rbh.nonlinear.integrator needs the Dormand-Prince coefficients of scipy.integrate.DOP853 "
+            f"(class attributes {', '.join(TABLEAU_ATTRIBUTES)}); scipy {scipy.__version__} lacks "
+            f"{', '.join(missing)}: install a scipy that has them (1.11 to 1.17 do)"
+        )
+    s = int(solver.n_stages)
+    A, B, C = (np.asarray(x, dtype=float) for x in (solver.A, solver.B, solver.C))
+    E3, E5 = (np.asarray(x, dtype=float) for x in (solver.E3, solver.E5))
+    shapes = {"A": (A.shape, (s, s)), "B": (B.shape, (s,)), "C": (C.shape, (s,))}
+    shapes.update({"E3": (E3.shape, (s + 1,)), "E5": (E5.shape, (s + 1,))})
+    wrong = [f"{k} {got} (expected {want})" for k, (got, want) in shapes.items() if got != want]
+    if wrong:
+        raise ImportError(f"scipy.integrate.DOP853's coefficients have unexpected shapes: {'; '.join(wrong)}")
+    return s, A, B, C, E3, E5
+
+
+_S, _A, _B, _C, _E3, _E5 = dop853_tableau()
 # per stage: its row of A and its node as Python floats (numpy scalars cost more per operation)
 _ROWS = [np.ascontiguousarray(_A[s, :s]) for s in range(_S)]
 _NODES = [float(c) for c in _C]
