@@ -229,27 +229,22 @@ def shoot(
                 cache[key] = np.asarray(gaps(z[None, :n], np.array([w0 * t])))[0]
             return cache[key]
 
-    def across_contacts(fun, z, atol_z, dense):
+    def across_contacts(fun, z, atol_z):
         """One period of ``fun`` from ``z``, restarted at every change of a contact gap's sign.
 
-        Returns the end state, the number of changes and, with ``dense``, the smooth segments
-        (t_a, t_b, dense output) between them.
+        Returns the end state and the number of changes.
         """
-        t, count, segments = 0.0, 0, []
+        t, count = 0.0, 0
         # the side of each gap; the next change of gap j can only be away from it (event direction), so a
         # restart on a root (within the root finder's tolerance on either side) does not find it again
         side = np.where(gap_values(0.0, z) >= 0, 1.0, -1.0) if k else np.zeros(0)
         while True:
             events = [_Event(gap_values, j, -side[j]) for j in range(k)] if count < MAX_EVENTS else []
-            sol = solve_ivp(
-                fun, (t, T), z, method="DOP853", rtol=rtol, atol=atol_z, events=events or None, dense_output=dense
-            )
+            sol = solve_ivp(fun, (t, T), z, method="DOP853", rtol=rtol, atol=atol_z, events=events or None)
             if not sol.success and sol.status != 1:
                 raise RuntimeError(f"shooting: the integration failed ({sol.message})")
             if sol.status != 1:
-                if dense:
-                    segments.append((t, T, sol.sol))
-                return sol.y[:, -1], count, segments
+                return sol.y[:, -1], count
             hit = [(te[0], j, ye[0]) for j, (te, ye) in enumerate(zip(sol.t_events, sol.y_events)) if len(te)]
             te, j, z = min(hit, key=lambda h: h[0])
             # this gap, and any that change with it (e.g. pairs symmetric about the load line), changed side
@@ -259,10 +254,8 @@ def shoot(
                 if jj != j:
                     side[jj] = -side[jj]
             count += 1
-            if dense and te > t:
-                segments.append((t, te, sol.sol))
             if T - te <= 1e-14 * T:
-                return z, count, segments
+                return z, count
             t = te
 
     atol_state = atol[: 2 * n]
@@ -289,7 +282,7 @@ def shoot(
                 dense=True,
             )
             return run.y, _magnus_on_orbit(hb, run.segments, T, w0, steps, Minv), run.events
-        z, count, _ = across_contacts(rhs, np.concatenate([y0, np.eye(2 * n).reshape(-1)]), atol, False)
+        z, count = across_contacts(rhs, np.concatenate([y0, np.eye(2 * n).reshape(-1)]), atol)
         return z[: 2 * n], z[2 * n :].reshape(2 * n, 2 * n), count
 
     q0, v0 = hb.state_at(X, omega, 0.0)
