@@ -379,12 +379,15 @@ def _restoring(model: NonlinearModel, mode: str, theta0: float, r: float, phi: C
     if len(model.link_contacts) == 1:
         return _restoring_link(*model.link_contacts[0], mode, theta0, r, phi)
     # several links: the model's lean law of all their contacts at once, at the cage angle
-    # theta_0 + r phi(t) = theta_0 + tau / Z with tau = Z r phi(t)
-    g1 = replace(model, cage_angle=theta0).pointwise_nonlinearity(mode)
+    # theta_0 + r phi(t) = theta_0 + tau / Z with tau = Z r phi(t); the integrator's right-hand side needs the
+    # force alone (the force-only law skips the stiffness, most of the arithmetic), the implicit methods both
+    at_theta0 = replace(model, cage_angle=theta0)
+    f1 = at_theta0.pointwise_force(mode)
+    g1 = at_theta0.pointwise_nonlinearity(mode)
     Zr = model.contact.Z * r
 
     def restoring(t, q):
-        return g1(q, Zr * phi(t)[0] if mode == "rotating-cage" else 0.0)[0]
+        return f1(q, Zr * phi(t)[0] if mode == "rotating-cage" else 0.0)
 
     def stiffness(t, q):
         return g1(q, Zr * phi(t)[0] if mode == "rotating-cage" else 0.0)[1]
