@@ -3,7 +3,10 @@
 The time integration starts from the HBM state perturbed by 1 % and runs for
 many decay times of the slowest mode, so that it forgets its start: it
 lands on its own steady state, which must equal the harmonic balance within
-1 % (achieved: ~1e-4 with H = 7, limited by the truncation in H).
+1 % (achieved: ~1e-4 with H = 7, limited by the truncation in H).  The
+orbits are integrated by rbh's own DOP853 loop on the transient equations
+(tests/orbit_reference.py); ``simulate`` (solve_ivp) is checked against the
+harmonic balance from the static state and with the rotating cage.
 """
 
 from pathlib import Path
@@ -12,6 +15,7 @@ import numpy as np
 import pytest
 
 import rbh
+from orbit_reference import integrate_orbit
 from rbh.nonlinear.model import build_model
 from rbh.nonlinear.response import frequency_response, harmonic_balance_problem
 from rbh.nonlinear.stability import floquet_multipliers, monodromy
@@ -39,16 +43,10 @@ def hbm_at(model, result, i, f, H=7):
     return hb, X
 
 
-def ti_from(model, hb, X, f, periods, perturb=0.01, **kw):
+def ti_from(model, hb, X, f, periods, perturb=0.01, rtol=1e-9):
+    """The orbit integrated in time from the HBM state at t = 0 perturbed by ``perturb``."""
     q0, v0 = hb.state_at(X, 2 * np.pi * f)
-    return simulate(
-        model,
-        periods / f,
-        0.0,
-        forcing_frequency_hz=f,
-        initial=(q0 + perturb * (q0 - X[: hb.n]), (1 + perturb) * v0),
-        **kw,
-    )
+    return integrate_orbit(model, f, q0 + perturb * (q0 - X[: hb.n]), (1 + perturb) * v0, periods, rtol=rtol)
 
 
 def compare(model, hb, X, f, periods, dofs=("y_i", "y_o")):
@@ -127,7 +125,8 @@ def test_floquet_multipliers_match_the_variational_equations(forced):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("f", [30.0, 61.0, 61.5, 65.0, 150.0])
+# (61.4 Hz, inside the multivalued range, is test_both_branches_equal_time_integration's)
+@pytest.mark.parametrize("f", [30.0, 61.0, 65.0, 150.0])
 def test_more_frequencies_equal_time_integration(forced, f):
     model, r = forced
     compared = 0
@@ -214,6 +213,6 @@ def test_period_doubled_branch_equals_time_integration():
             assert np.abs(floquet_multipliers(hb1, X1, 2 * np.pi * f)[0, 0]) > 1
     q0, v0 = hb2.state_at(X, 2 * np.pi * f)
     # 30 periods at rtol 1e-9 land within 1.2e-4 of the HBM half-harmonic (60 at 1e-10: 8.8e-5), far inside TOL
-    res = simulate(model, 30 / f, 0.0, forcing_frequency_hz=f, initial=(q0, 1.01 * v0), rtol=1e-9)
-    c = fourier_period(res.q[-2 * res.samples_per_period :, model.index("x_i")])
+    orbit = integrate_orbit(model, f, q0, 1.01 * v0, 30, rtol=1e-9, periods_kept=2)
+    c = fourier_period(orbit.q[:, model.index("x_i")])
     assert abs(abs(c[1]) - half[model.index("x_i")]) / half[model.index("x_i")] < TOL

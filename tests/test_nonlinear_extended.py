@@ -5,8 +5,10 @@ The Hertzian contacts replace the stiffness of the extended model's
 the bearing's compliance.  Checked against: the 4-DOF nonlinear model (static
 state, tangent stiffness, the limit of small extra masses with its rate), the
 bearing package's raceway Hertz constants, the linear FRF of the linearised
-extended system (a second method), time integration of the same model and the
-variational equations (Floquet multipliers).
+extended system (a second method), time integration of the same model (rbh's
+own DOP853 loop on the transient equations, tests/orbit_reference.py, and
+``simulate`` with the rotating cage) and the variational equations (Floquet
+multipliers).
 """
 
 import dataclasses
@@ -18,6 +20,7 @@ import numpy as np
 import pytest
 
 import rbh
+from orbit_reference import integrate_orbit
 from rbh.analysis.frf import frf
 from rbh.errors import InputError
 from rbh.machine import MODEL_BUILDERS
@@ -175,15 +178,14 @@ def test_harmonic_balance_equals_time_integration(example, f, branch, periods):
     i = solutions_at(r, f)[branch]
     hb, X = hbm_at(model, r, i, f)
     q0, v0 = hb.state_at(X, 2 * np.pi * f)
-    ti = simulate(
-        model, periods / f, 0.0, forcing_frequency_hz=f, initial=(q0 + 0.01 * (q0 - X[: hb.n]), 1.01 * v0), rtol=1e-9
-    )
+    ti = integrate_orbit(model, f, q0 + 0.01 * (q0 - X[: hb.n]), 1.01 * v0, periods, rtol=1e-9)
     a_hbm, a_ti = hb.peak_amplitudes(X), ti.amplitude()
     for d in ("y_i", "y_o", "y_r"):
         j = model.index(d)
         assert abs(a_ti[d] - a_hbm[j]) / a_hbm[j] < 0.01, (d, f, a_ti[d], a_hbm[j])
-    if f == 61.4:  # near the resonance elements are loaded and unloaded along the orbit
-        assert ti.loaded.min() < ti.loaded.max()
+    if f == 61.4:  # near the resonance elements are loaded and unloaded along the (last period of the) orbit
+        loaded = model.loaded_elements(ti.q)
+        assert loaded.min() < loaded.max()
 
 
 def test_floquet_multipliers_match_the_variational_equations(example):
@@ -342,7 +344,10 @@ def test_cli_hbm_simulate_and_nonlinear_modes_on_the_extended_model(cli, tmp_pat
     assert out["amplitude_m"]["y_r"] > 0 and out["period_s"] == 0.01
     assert [x["link"] for x in out["model"]["contact_links"]] == ["inner-contact", "outer-contact"]
     assert not _unitless_numbers(out)
-    p = cli("nonlinear-modes", "hbm_forced_clearance_extended", "--mode", "1", "--json")
+    # (a few amplitudes: the output's DOFs are the subject, the backbone is tests/test_nonlinear_modes.py's)
+    p = cli(
+        "nonlinear-modes", "hbm_forced_clearance_extended", "--mode", "1", "--points", "4", "--h-check", "0", "--json"
+    )
     assert p.returncode == 0, p.stderr
     assert "y_r" in json.loads(p.stdout)["dofs"]
 

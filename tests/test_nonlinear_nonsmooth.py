@@ -3,7 +3,8 @@
 Independent references: finite-difference monodromy from plain time
 integrations (no variational equations), the closed-form fold of the
 one-harmonic Duffing balance, and time integration of the symmetric
-whirling system after its branch point.
+whirling system after its branch point (of the bearing model there: rbh's
+own DOP853 loop on the transient equations, tests/orbit_reference.py).
 """
 
 import math
@@ -349,9 +350,9 @@ def test_rigid_support_20kn_asymmetric_branch_equals_time_integration(rigid_20kn
     """Issue 14 on the bearing model itself: past the branch point the symmetric (vertical) solution is unstable
     and a lateral nudge of 10 nm grows; the asymmetric solution of the switched branch is the steady state time
     integration keeps (x_i and y_i within 1 %)."""
+    from orbit_reference import integrate_orbit
     from rbh.nonlinear.response import branch_point_branch
     from rbh.nonlinear.stability import floquet_multipliers
-    from rbh.nonlinear.transient import simulate
 
     model, r = rigid_20kn
     bps = [b["index"] for b in r.bifurcation_points if b["kind"] == "branch-point"]
@@ -367,7 +368,7 @@ def test_rigid_support_20kn_asymmetric_branch_equals_time_integration(rigid_20kn
     a_hbm = hb.peak_amplitudes(Xa)
     assert a_hbm[ix] > 1e-5 and np.abs(floquet_multipliers(hb, Xa, w)[0, 0]) < 0.9
     q0, v0 = hb.state_at(Xa, w)
-    res = simulate(model, 40 / f, 0.0, forcing_frequency_hz=f, initial=(q0 + 0.01 * (q0 - Xa[: hb.n]), 1.01 * v0))
+    res = integrate_orbit(model, f, q0 + 0.01 * (q0 - Xa[: hb.n]), 1.01 * v0, 40, rtol=1e-9)
     a_ti = res.amplitude()
     for d, j in (("x_i", ix), ("y_i", iy)):
         assert abs(a_ti[d] - a_hbm[j]) / a_hbm[j] < 0.01, (d, a_ti[d], a_hbm[j])
@@ -378,5 +379,5 @@ def test_rigid_support_20kn_asymmetric_branch_equals_time_integration(rigid_20kn
     q0, v0 = hb.state_at(Xs, w)
     nudge = np.zeros(hb.n)
     nudge[ix] = 1e-8
-    grown = simulate(model, 30 / f, 0.0, forcing_frequency_hz=f, initial=(q0 + nudge, v0)).amplitude()["x_i"]
+    grown = integrate_orbit(model, f, q0 + nudge, v0, 30, rtol=1e-9).amplitude()["x_i"]
     assert grown > 100 * 1e-8
