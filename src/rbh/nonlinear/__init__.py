@@ -2,15 +2,24 @@
 
 Modules, in the order the data flows:
 
-``settings``      the ``[nonlinear]`` section (contact mode, excitation, contact constants)
-``contact``       the Z rolling elements: force, tangent stiffness, exact cage average
-``model``         the nonlinear system built from a :class:`rbh.machine.Machine` (4-DOF or extended)
-``hbm``           multi-harmonic balance with AFT (FFT) and analytic Jacobians
-``continuation``  pseudo-arclength continuation in frequency through folds
-``stability``     Floquet multipliers from a monodromy matrix on the HBM orbit, bifurcation flags
-``response``      frequency_response(): all of the above, with the convergence check in H
-``modes``         nonlinear modes (EPMC): backbone, amplitude-dependent frequency and damping
-``transient``     time integration (run-up, steady state, orbit, spectrum)
+``settings``          the ``[nonlinear]`` section (contact mode, excitation, contact constants)
+``contact``           the Z rolling elements: force, tangent stiffness, exact cage average
+``model``             the nonlinear system (4-DOF or extended): contact forces, static state, linearisation
+``contact_laws``      the model's contact law as functions of the state and the phase (HBM, shooting)
+``builder``           build_model(): the nonlinear model of a :class:`rbh.machine.Machine`
+``hbm``               multi-harmonic balance with AFT (FFT) and analytic Jacobians
+``continuation``      pseudo-arclength continuation in frequency through folds
+``stability``         Floquet multipliers from a monodromy matrix on the HBM orbit, bifurcation flags
+``integrator``        the shooting's DOP853 loop, restarted at contact changes
+``shooting``          the monodromy on the true orbit (stability where contacts switch)
+``convergence``       checks of a branch: convergence in H, AFT aliasing, extended-determinant signs
+``response``          frequency_response(): all of the above, with the convergence check in H
+``branch_switching``  the period-2T branches of period doublings, the branches crossing at branch points
+``parameter_problem`` the HBM equations at a fixed frequency as functions of a model parameter
+``parameter_branch``  labels, amplitudes and checks of a branch continued in a parameter
+``parameter``         parameter_response(): continuation in a model parameter at a fixed frequency
+``modes``             nonlinear modes (EPMC): backbone, amplitude-dependent frequency and damping
+``transient``         time integration (run-up, steady state, orbit, spectrum)
 
 Typical use::
 
@@ -27,7 +36,8 @@ the validation.
 
 from .contact import HertzContact
 from .hbm import HarmonicBalance
-from .model import ContactLink, NonlinearModel, build_model
+from .builder import build_model
+from .model import ContactLink, NonlinearModel
 from .response import HBMResult, frequency_response, harmonic_balance_problem
 from .settings import MODES, NonlinearSettings
 from .transient import TransientResult, simulate

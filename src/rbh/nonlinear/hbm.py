@@ -60,7 +60,7 @@ def default_time_samples(H: int, exponent: float | None = None) -> int:
     A contact law delta^n has a corner of order n where a contact opens, so
     the Fourier coefficients of the force fall only as k^-(n+1): rollers (n =
     10/9) alias much more than balls (n = 3/2).  The check of
-    :func:`rbh.nonlinear.response.aliasing` doubles N further when needed.
+    :func:`rbh.nonlinear.convergence.aliasing` doubles N further when needed.
     """
     base = max(64, 8 * H)
     if exponent is not None and exponent < 1.5:
