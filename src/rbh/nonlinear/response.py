@@ -20,33 +20,38 @@ import numpy as np
 from ..errors import InputError, NumericalWarning
 from ..progress import Progress
 from ..results import Result, finish_plot, plot_axes
-from .continuation import Branch, continue_branch, corrector, refine_fold
+from .continuation import continue_branch, refine_fold
+from .convergence import (
+    ALIASING_TOLERANCE,
+    H_TOLERANCE,
+    MAX_STABILITY_STEPS,
+    MAX_TIME_SAMPLES,
+    aliasing,
+    check_indices,
+    extended_det_signs,
+    h_convergence,
+)
 from .hbm import HarmonicBalance, NewtonFailure, check_size, default_time_samples
 from .model import NonlinearModel
-from .stability import STABILITY_TOL, bifurcations, stability
+from .stability import bifurcations, stability
 
-#: relative change of the nonlinear force's retained harmonics from N to 2N AFT samples above which N is doubled
-ALIASING_TOLERANCE = 1e-3
-#: most AFT samples the aliasing check may raise N to
-MAX_TIME_SAMPLES = 4096
-#: default number of Magnus steps of the HBM monodromy is 2 N, at most this
-MAX_STABILITY_STEPS = 2048
-
+# the convergence checks (rbh.nonlinear.convergence) are imported above and re-exported; the branch switching
+# (rbh.nonlinear.branch_switching), which builds on this module, is importable from here too (see __getattr__)
 __all__ = [
+    "ALIASING_TOLERANCE",
+    "H_TOLERANCE",
     "HBMResult",
+    "MAX_STABILITY_STEPS",
+    "MAX_TIME_SAMPLES",
     "aliasing",
-    "branch_point_branch",
-    "follow_branch_points",
     "extended_det_signs",
-    "follow_period_doublings",
     "frequency_response",
     "h_convergence",
     "harmonic_balance_problem",
-    "period_doubling_branch",
 ]
 
-#: relative change of the peak amplitudes from H to H_check above which a warning is given
-H_TOLERANCE = 0.01
+#: the names of rbh.nonlinear.branch_switching importable from this module
+_BRANCH_SWITCHING = ("branch_point_branch", "follow_branch_points", "follow_period_doublings", "period_doubling_branch")
 
 
 def harmonic_balance_problem(
@@ -362,106 +367,6 @@ def _scales(model: NonlinearModel, hb: HarmonicBalance, q0, Kt0, w0, w1, mode):
     return x_ref, f_ref
 
 
-def h_convergence(
-    hb: HarmonicBalance, branch: Branch, H_check: int, indices, multipliers=None, shooting: bool = True
-) -> dict:
-    """Re-solve points of ``branch`` with ``H_check`` harmonics; the change of amplitudes, multipliers, labels.
-
-    Each point is re-solved on the hyperplane through it normal to its
-    tangent (so that points near folds are found too).  The change at a point
-    is max over DOFs of |A_check - A| / max over DOFs of A.  With
-    ``multipliers (P, 2n)`` (those of the branch), the stability of the
-    re-solved points is computed the same way (:func:`stability`) and the
-    largest |multiplier| and the labels are compared too.
-    """
-    hb2 = hb.with_harmonics(H_check, n_time=max(hb.n_time, default_time_samples(H_check)))
-    changes = []
-    X2s, w2s, kept = [], [], []
-    A1 = hb.peak_amplitudes(branch.X[indices])
-    for p, i in enumerate(indices):
-        Yp = np.append(hb.padded(branch.X[i], H_check) / branch.x_ref, branch.omega[i] / branch.omega_ref)
-        t = np.append(hb.padded(branch.tangent[i, :-1], H_check), branch.tangent[i, -1])
-        t /= np.linalg.norm(t)
-        try:
-            Y, _, _ = corrector(hb2, Yp, t, branch.x_ref, branch.omega_ref, branch.f_ref, maxiter=30)
-        except NewtonFailure:
-            changes.append((float(branch.omega[i] / 2 / np.pi), float("inf")))
-            continue
-        A2 = hb2.peak_amplitudes(Y[:-1] * branch.x_ref)
-        rel = float(np.max(np.abs(A2 - A1[p])) / max(np.max(A1[p]), 1e-300))
-        changes.append((float(Y[-1] * branch.omega_ref / 2 / np.pi), rel))
-        X2s.append(Y[:-1] * branch.x_ref)
-        w2s.append(Y[-1] * branch.omega_ref)
-        kept.append((p, i))
-    worst = max(changes, key=lambda c: c[1])
-    out = {
-        "H": hb.H,
-        "H_check": H_check,
-        "max_relative_change": worst[1],
-        "at_f_hz": worst[0],
-        "points_checked": len(changes),
-        "tolerance": H_TOLERANCE,
-        "per_point": [{"f_hz": f, "relative_change": r} for f, r in changes],
-    }
-    if multipliers is not None and kept:
-        st2 = stability(
-            hb2, np.array(X2s), np.array(w2s), steps=min(2 * hb2.n_time, MAX_STABILITY_STEPS), shooting=shooting
-        )
-        m1 = np.abs(np.asarray(multipliers)[[i for _, i in kept], 0])
-        m2 = np.abs(st2.multipliers[:, 0])
-        s1, s2 = m1 <= 1 + STABILITY_TOL, m2 <= 1 + STABILITY_TOL
-        for (p, _), a, b, meth in zip(kept, m1, m2, st2.method):
-            out["per_point"][p].update(
-                {"max_multiplier": float(a), "max_multiplier_check": float(b), "stability_method_check": meth}
-            )
-        out.update(
-            {
-                "max_multiplier_change": float(np.max(np.abs(m2 - m1))),
-                "labels_agree": bool(np.all(s1 == s2)),
-                "label_differences_hz": [float(w2s[j] / 2 / np.pi) for j in np.flatnonzero(s1 != s2)],
-            }
-        )
-    return out
-
-
-def aliasing(hb: HarmonicBalance, X: np.ndarray) -> float:
-    """Largest relative change of the retained harmonics of the nonlinear force from N to 2N AFT samples.
-
-    Relative to the oscillating part of the force (harmonics 1..H) of each
-    solution ``X (P, m)``; the mean carries the static load and would hide
-    the error.  Small when N resolves the contact edges.
-    """
-    if hb.nonlinearity is None:
-        return 0.0
-    hb2 = hb.with_harmonics(hb.H, n_time=2 * hb.n_time)
-    worst = 0.0
-    for x in np.atleast_2d(X):
-        F1 = hb.nonlinear_terms(x, jacobian=False)[0].reshape(hb.nc, hb.n)
-        F2 = hb2.nonlinear_terms(x, jacobian=False)[0].reshape(hb.nc, hb.n)
-        scale = max(float(np.linalg.norm(F2[1:])), 1e-9 * float(np.linalg.norm(F2)), 1e-300)
-        worst = max(worst, float(np.linalg.norm(F1 - F2)) / scale)
-    return worst
-
-
-def extended_det_signs(hb: HarmonicBalance, branch: Branch) -> np.ndarray:
-    """Sign of det [dR/dX dR/domega; t^T] (scaled as in the continuation) at each point of ``branch``.
-
-    ``hb`` may be any problem with ``residual_and_jacobians(X, s)`` and ``m`` (a parameter continuation too).
-    A branch that carries the signs from its continuation (``branch.det_sign``) is not re-evaluated."""
-    signs = getattr(branch, "det_sign", None)
-    if signs is not None and len(signs) == len(branch.omega):
-        return np.asarray(signs, dtype=float)
-    out = np.empty(len(branch.omega))
-    for p, (X, w, t) in enumerate(zip(branch.X, branch.omega, branch.tangent)):
-        _, JX, Jw = hb.residual_and_jacobians(X, w)
-        J = np.empty((hb.m + 1, hb.m + 1))
-        J[:-1, :-1] = JX * (branch.x_ref / branch.f_ref)
-        J[:-1, -1] = Jw * (branch.omega_ref / branch.f_ref)
-        J[-1] = t
-        out[p] = np.linalg.slogdet(J)[0]
-    return out
-
-
 def one_blas_thread(func):
     """Run ``func`` with BLAS on one thread: threads on (m, m) matrices with m ~ 100 only add overhead (and on a
     loaded machine a great deal of it)."""
@@ -591,7 +496,7 @@ def frequency_response(
             )
         except NewtonFailure as exc:
             raise InputError("fmin", fmin, f"a start frequency where the harmonic balance converges ({exc})") from None
-        idx = _check_indices(hb, branch, n_checks)
+        idx = check_indices(hb, branch, n_checks)
         a = aliasing(hb, branch.X[idx])
         alias_checks.append({"time_samples": hb.n_time, "relative_change": a})
         if n_time is not None or a <= ALIASING_TOLERANCE or 2 * hb.n_time > MAX_TIME_SAMPLES:
@@ -612,13 +517,6 @@ def frequency_response(
     return _assemble(
         model, hb, branch, mode, t_start, H2, n_checks, stability_steps, bar, shooting=shooting, refine=refine
     )
-
-
-def _check_indices(hb, branch, n_checks) -> list:
-    """Points of the convergence checks: evenly spread, plus the largest response."""
-    P = len(branch.omega)
-    A = hb.peak_amplitudes(branch.X)
-    return sorted(set(np.linspace(0, P - 1, min(n_checks, P)).astype(int).tolist()) | {int(np.argmax(A.max(axis=1)))})
 
 
 def _assemble(
@@ -655,7 +553,7 @@ def _assemble(
     check = {}
     H2 = h_check
     if H2:
-        idx = _check_indices(hb, branch, n_checks)
+        idx = check_indices(hb, branch, n_checks)
         check = h_convergence(hb, branch, H2, idx, multipliers=mu, shooting=shooting)
         if check["max_relative_change"] > H_TOLERANCE:
             warnings.warn(
@@ -723,207 +621,11 @@ def _assemble(
     )
 
 
-def _doubled(X1: np.ndarray, hb1: HarmonicBalance, hb2: HarmonicBalance) -> np.ndarray:
-    """Coefficients of a period-T solution (fundamental omega) in the basis of omega / 2."""
-    X1m = X1.reshape(hb1.nc, hb1.n)
-    X2m = np.zeros((hb2.nc, hb2.n))
-    X2m[0] = X1m[0]
-    for k in range(1, min(hb1.H, hb2.H // 2) + 1):
-        X2m[4 * k - 1], X2m[4 * k] = X1m[2 * k - 1], X1m[2 * k]
-    return X2m.reshape(-1)
+def __getattr__(name: str):
+    """The branch switching of :mod:`rbh.nonlinear.branch_switching`, which builds on this module (imported when
+    asked for)."""
+    if name in _BRANCH_SWITCHING:
+        from . import branch_switching
 
-
-def _odd_rows(hb2: HarmonicBalance) -> np.ndarray:
-    """Flat indices of the odd harmonics (the subharmonic content) of a nu = 2 problem."""
-    c = [2 * k - 1 for k in range(1, hb2.H + 1, 2)] + [2 * k for k in range(1, hb2.H + 1, 2)]
-    return np.array(sorted(ci * hb2.n + r for ci in c for r in range(hb2.n)))
-
-
-def follow_period_doublings(model: NonlinearModel, result: HBMResult, fmin: float, fmax: float, **kw) -> HBMResult:
-    """``result`` with the period-2T branches of its period doublings (those that can be followed)."""
-    import dataclasses
-
-    branches = []
-    for p, k in enumerate(result.bifurcation):
-        if k != "period-doubling":
-            continue
-        try:
-            b = period_doubling_branch(model, result, p, fmin, fmax, **kw)
-        except (InputError, NewtonFailure) as exc:
-            warnings.warn(f"no period-2T branch followed from {result.f_hz[p]:.4g} Hz: {exc}", NumericalWarning)
-            continue
-        # two period doublings joined by one period-2T branch give it twice: keep it once
-        key = (b.f_hz.min(), b.f_hz.max(), b.harmonics[:, 1, :].max())
-        if not any(
-            np.allclose(key, (o.f_hz.min(), o.f_hz.max(), o.harmonics[:, 1, :].max()), rtol=1e-2) for o in branches
-        ):
-            branches.append(b)
-    return dataclasses.replace(result, branches=branches)
-
-
-@one_blas_thread
-def period_doubling_branch(
-    model: NonlinearModel,
-    result: HBMResult,
-    index: int,
-    fmin: float,
-    fmax: float,
-    *,
-    h_check: int | None = None,
-    n_checks: int = 8,
-    max_points: int = 2000,
-    step: float | None = None,
-    progress: bool | None = None,
-) -> HBMResult:
-    """The period-doubled branch born at the period doubling flagged at ``result`` point ``index``.
-
-    Branch switching: the period-T solution is written in the basis of
-    omega / 2 (``subharmonic = 2``, 2 H harmonics), where it has no odd
-    harmonics.  At the period doubling the odd-harmonic block of the Jacobian
-    (which decouples from the even one on that solution) is singular; its
-    null vector is the direction of the new branch.  A corrector on the
-    hyperplane normal to it, a small step away, lands on the subharmonic
-    branch, which is continued away from the period-T branch until it leaves
-    [fmin, fmax] or closes on it again (the odd harmonics fall back to zero,
-    at the other period doubling).
-    """
-    if result.subharmonic != 1:
-        raise InputError("subharmonic", result.subharmonic, "a period-1 branch to switch from")
-    if not 0 < index < len(result) or result.bifurcation[index] != "period-doubling":
-        raise InputError("index", index, "a point flagged 'period-doubling'")
-    mode = result.mode
-    hb1 = harmonic_balance_problem(model, result.H, 1, mode, int(result.info.get("time_samples", 0)) or None)
-    hb2 = harmonic_balance_problem(model, 2 * result.H, 2, mode)
-    x_ref, f_ref = result.continuation["x_ref_m"], result.continuation["f_ref_n"]
-    # the point of the pair whose multiplier is nearest -1
-    q = min((index - 1, index), key=lambda i: np.min(np.abs(result.multipliers[i] + 1)))
-    w = 2 * np.pi * result.f_hz[q]
-    X2, _ = hb2.solve(_doubled(result.X[q], hb1, hb2), w, x_ref, f_ref)
-    odd = _odd_rows(hb2)
-    _, JX, _ = hb2.residual_and_jacobians(X2, w)
-    v = np.linalg.svd(JX[np.ix_(odd, odd)])[2][-1]
-    span = abs(fmax - fmin) * 2 * np.pi
-    d = np.zeros(hb2.m + 1)
-    d[odd] = v
-    Y0 = np.append(X2 / x_ref, w / span)
-    t_start = time.perf_counter()
-    found = None
-    for h in (0.05, 0.02, 0.1, 0.01):
-        try:
-            Y, _, _ = corrector(hb2, Y0 + h * d, d, x_ref, span, f_ref, maxiter=30)
-        except NewtonFailure:
-            continue
-        if np.linalg.norm(Y[odd]) > 0.1 * h:
-            found = Y
-            break
-    if found is None:
-        raise InputError(
-            "index",
-            index,
-            "a period doubling from which a period-2T branch can be followed "
-            "(the corrector returned to the period-T branch)",
-        )
-    Xs, ws = found[:-1] * x_ref, found[-1] * span
-
-    def closes():
-        """Stop where the odd harmonics fall back to a few per cent of their largest value on the way:
-        the branch has returned to the period-T solution (at the other period doubling)."""
-        top = {"odd": 0.0}
-
-        def stop(X, omega):
-            odd_norm = float(np.linalg.norm(X[odd]))
-            top["odd"] = max(top["odd"], odd_norm)
-            if odd_norm < 0.03 * top["odd"]:
-                return "the period-2T branch closed on the period-T branch"
-            return None
-
-        return stop
-
-    bar = Progress(None, "hbm (period 2T)", enabled=progress)
-    # one direction suffices: through the period doubling the branch continues as its own copy shifted by T
-    d_found = np.append((Xs - X2) / x_ref, (ws - w) / span)
-    try:
-        branch = continue_branch(
-            hb2,
-            Xs,
-            ws,
-            2 * np.pi * fmax,
-            x_ref=x_ref,
-            f_ref=f_ref,
-            omega_ref=span,
-            h_max=step,
-            max_points=max_points,
-            progress=bar,
-            stop=closes(),
-            tangent0=d_found / np.linalg.norm(d_found),
-            bounds=(2 * np.pi * min(fmin, fmax), 2 * np.pi * max(fmin, fmax)),
-        )
-    except NewtonFailure as exc:
-        raise InputError("index", index, f"a period doubling whose period-2T branch can be continued ({exc})") from None
-    branch.extra["born_at_f_hz"] = float(result.f_hz[q])
-    return _assemble(model, hb2, branch, mode, t_start, 2 * hb2.H if h_check is None else h_check, n_checks, None, bar)
-
-
-@one_blas_thread
-def branch_point_branch(
-    model: NonlinearModel,
-    result: HBMResult,
-    index: int,
-    fmin: float,
-    fmax: float,
-    *,
-    max_points: int = 2000,
-    step: float | None = None,
-    h_check: int | None = 0,
-    progress: bool | None = None,
-    shooting: bool = True,
-) -> HBMResult:
-    """The branch crossing ``result`` at the branch point flagged at point ``index`` (e.g. the asymmetric one).
-
-    See :func:`rbh.nonlinear.continuation.switch_branch`; the new branch is
-    continued within [fmin, fmax] (Hz) and gets the same stability analysis.
-    """
-    if not 0 < index < len(result) or result.bifurcation[index] != "branch-point" or result.tangent is None:
-        raise InputError("index", index, "a point flagged 'branch-point'")
-    from .continuation import switch_branch
-
-    hb = harmonic_balance_problem(
-        model, result.H, result.subharmonic, result.mode, int(result.info.get("time_samples", 0)) or None
-    )
-    c = result.continuation
-    branch = Branch(
-        result.X,
-        2 * np.pi * result.f_hz,
-        result.tangent,
-        result.iterations,
-        c["x_ref_m"],
-        c["omega_ref_rad_s"],
-        c["f_ref_n"],
-    )
-    t_start = time.perf_counter()
-    bar = Progress(None, "hbm (branch point)", enabled=progress)
-    lo, hi = 2 * np.pi * min(fmin, fmax), 2 * np.pi * max(fmin, fmax)
-    try:
-        new = switch_branch(hb, branch, index, lo, hi, max_points=max_points, h_max=step, progress=bar)
-    except NewtonFailure as exc:
-        raise InputError("index", index, f"a branch point whose crossing branch can be followed ({exc})") from None
-    new.extra["born_at_f_hz"] = float(result.f_hz[index])
-    new.extra["reached_end"] = True
-    return _assemble(model, hb, new, result.mode, t_start, h_check or 0, 8, None, bar, shooting=shooting)
-
-
-def follow_branch_points(model: NonlinearModel, result: HBMResult, fmin: float, fmax: float, **kw) -> HBMResult:
-    """``result`` with the branches crossing it at its branch points (those that can be followed)."""
-    import dataclasses
-
-    out = []
-    for p, k in enumerate(result.bifurcation):
-        if k != "branch-point":
-            continue
-        try:
-            out.append(branch_point_branch(model, result, p, fmin, fmax, **kw))
-        except (InputError, NewtonFailure) as exc:
-            warnings.warn(
-                f"no branch followed from the branch point at {result.f_hz[p]:.4g} Hz: {exc}", NumericalWarning
-            )
-    return dataclasses.replace(result, crossing_branches=out)
+        return getattr(branch_switching, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
