@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -44,9 +44,16 @@ from ..errors import InputError, NumericalWarning
 from ..progress import Progress
 from ..results import Result, finish_plot, plot_axes
 from ..units import DIMENSIONS, parse_quantity
-from .continuation import continue_branch, refine_fold
-from .hbm import HarmonicBalance, NewtonFailure, default_time_samples
-from .stability import bifurcations, stability
+from .continuation import continue_branch
+from .hbm import NewtonFailure
+from .parameter_branch import (
+    PointProgress,
+    branch_amplitudes,
+    branch_labels,
+    continued_with_aliasing_check,
+    h_convergence_at_values,
+)
+from .parameter_problem import ParameterProblem
 
 __all__ = ["ParameterProblem", "ParameterResult", "parameter_response", "parse_parameter_range"]
 
@@ -111,136 +118,6 @@ def parse_parameter_range(text: str, option: str = "--parameter") -> tuple[str, 
             raise InputError(option, text, "two different ends of the range")
         return key, lo, hi, DIMENSIONS[dim]
     raise InputError(option, text, "two numbers with the same kind of unit, e.g. '1 kN:20 kN'")
-
-
-class ParameterProblem:
-    """The harmonic-balance equations at fixed omega as functions of the parameter p.
-
-    Duck-types the :class:`HarmonicBalance` interface that the continuation
-    uses (``residual``, ``residual_and_jacobians``, ``solve``, ``m``) with p
-    in place of omega.
-
-    Parameters
-    ----------
-    models : callable
-        ``models(p) -> NonlinearModel`` (already with the fixed contact
-        constants and mode).
-    lo, hi : float
-        Range of p (SI).
-    omega : float
-        Excitation frequency, rad/s.
-    H, n_time : int
-    nodes : int
-        Chebyshev nodes of the interpolation.
-    margin : float
-        The model is evaluated on the range widened by this fraction of its
-        span on each side (room for the last step before landing on an end);
-        further out the continuation sees no solution (:attr:`domain`).
-    """
-
-    _FIELDS = ("M", "C", "K", "static_force", "forcing", "unbalance")
-
-    def __init__(self, models, lo, hi, omega, H, n_time=None, nodes=11, margin=0.25):
-        from scipy.interpolate import BarycentricInterpolator
-
-        from .response import harmonic_balance_problem
-
-        self._hbp = harmonic_balance_problem
-        self.omega, self.H = float(omega), int(H)
-        a, b = min(lo, hi), max(lo, hi)
-        self.span = b - a
-        # The interpolating polynomial is the model only on and near its nodes: outside the range its round-off
-        # grows like |T_{nodes-1}| (x 8e3 a quarter span beyond, x 2e7 one span beyond; a force amplitude
-        # interpolated from 2.2-2.5 kN nodes comes out as 256 N at -470 N, and can come out as exactly 0 N).
-        # The corrector's line search tries points that far out (Newton steps of 20 kN near a fold), so the
-        # equations are not evaluated there at all.
-        self.domain = (a - margin * self.span, b + margin * self.span)
-        k = np.arange(nodes)
-        ps = 0.5 * (a + b) - 0.5 * (b - a) * np.cos(np.pi * k / (nodes - 1))
-        built = [models(float(p)) for p in ps]
-        self.base = built[0]
-        self.varying = [
-            f for f in self._FIELDS if any(not np.array_equal(getattr(m, f), getattr(self.base, f)) for m in built)
-        ]
-        if any(m.contact.radial_clearance != self.base.contact.radial_clearance for m in built):
-            self.varying.append("clearance")
-        if any(m.contact.K_n != self.base.contact.K_n for m in built):
-            self.varying.append("K_n")
-        self._interp = {
-            f: BarycentricInterpolator(ps, np.array([self._value(m, f) for m in built])) for f in self.varying
-        }
-        mid = 0.5 * (ps[1:] + ps[:-1])
-        err = 0.0
-        for p in mid[:: max(1, len(mid) // 3)]:
-            direct = models(float(p))
-            for f in self.varying:
-                v, w = self._value(direct, f), self._interp[f](p)
-                scale = max(float(np.max(np.abs(v))), 1e-300)
-                err = max(err, float(np.max(np.abs(w - v))) / scale)
-        self.interpolation_error = err
-        self.hb0 = self._hbp(self.base, self.H, n_time=n_time)
-        self.n_time = self.hb0.n_time
-        self.m = self.hb0.m
-        self._cache: dict[float, HarmonicBalance] = {}
-
-    def with_time_samples(self, n_time: int) -> None:
-        """Use ``n_time`` AFT samples from now on (the problems built at earlier values are dropped)."""
-        self.hb0 = self._hbp(self.base, self.H, n_time=int(n_time))
-        self.n_time = self.hb0.n_time
-        self._cache.clear()
-
-    @staticmethod
-    def _value(model, f):
-        if f == "clearance":
-            return np.array(model.contact.radial_clearance)
-        if f == "K_n":
-            return np.array(model.contact.K_n)
-        return np.asarray(getattr(model, f))
-
-    def model_at(self, p: float):
-        """The nonlinear model at p (interpolated arrays)."""
-        kw = {f: self._interp[f](p) for f in self.varying if f not in ("clearance", "K_n")}
-        for f in ("static_force",):
-            if f in kw:
-                kw[f] = np.real(kw[f]).astype(float)
-        contact = self.base.contact
-        if "clearance" in self.varying:
-            contact = replace(contact, radial_clearance=float(np.real(self._interp["clearance"](p))))
-        if "K_n" in self.varying:
-            contact = replace(contact, K_n=float(np.real(self._interp["K_n"](p))))
-        for f in ("M", "C", "K"):
-            if f in kw:
-                kw[f] = np.real(kw[f])
-        return replace(self.base, contact=contact, **kw)
-
-    def hb_at(self, p: float) -> HarmonicBalance:
-        p = float(p)
-        hb = self._cache.get(p)
-        if hb is None:
-            if len(self._cache) > 256:
-                self._cache.clear()
-            hb = self._cache[p] = self._hbp(self.model_at(p), self.H, n_time=self.n_time)
-        return hb
-
-    def inside(self, p) -> bool:
-        """Whether p is in :attr:`domain`, where the interpolated model is the model."""
-        return bool(self.domain[0] <= p <= self.domain[1])
-
-    def residual(self, X, p):
-        if not self.inside(p):  # an infinite residual: the corrector's line search steps back towards the range
-            return np.full(self.m, np.inf)
-        return self.hb_at(p).residual(X, self.omega)
-
-    def residual_and_jacobians(self, X, p):
-        if not self.inside(p):
-            raise NewtonFailure(f"parameter value {float(p):.6g} outside the interpolated range {self.domain}")
-        R, JX, _ = self.hb_at(p).residual_and_jacobians(X, self.omega)
-        d = 1e-6 * self.span
-        Jp = (self.hb_at(p + d).residual(X, self.omega) - self.hb_at(p - d).residual(X, self.omega)) / (2 * d)
-        return R, JX, Jp
-
-    def solve(self, X0, p, x_scale, f_scale, tol=1e-10, maxiter=50):
-        return self.hb_at(p).solve(X0, self.omega, x_scale, f_scale, tol=tol, maxiter=maxiter)
 
 
 @dataclass(frozen=True)
@@ -587,14 +464,14 @@ def parameter_response(
                 f_ref=f_ref,
                 h_max=step,
                 max_points=max_points,
-                progress=_Points(bar, key),
+                progress=PointProgress(bar, key),
             )
 
-    branch, alias_checks = _aliasing_adapted(prob, run, n_time)
+    branch, alias_checks = continued_with_aliasing_check(prob, run, n_time)
     t_cont = time.perf_counter() - t0
     P = len(branch.omega)
-    mu, methods, stable, det, flags, points = _labels(prob, branch, shooting)
-    A, mean = _amplitudes(prob, branch)
+    mu, methods, stable, det, flags, points = branch_labels(prob, branch, shooting)
+    A, mean = branch_amplitudes(prob, branch)
     reached = branch.stopped == "reached the end frequency"
     if reached:
         stopped = "reached the end value"
@@ -620,7 +497,9 @@ def parameter_response(
         "seconds": {"continuation": t_cont, "total": time.perf_counter() - t0},
     }
     cont["aliasing"] = alias_checks
-    cont["h_convergence"] = _h_check(prob, branch, A, flags, h_check, x_ref, f_ref, mu=mu, shooting=shooting)
+    cont["h_convergence"] = h_convergence_at_values(
+        prob, branch, A, flags, h_check, x_ref, f_ref, mu=mu, shooting=shooting
+    )
     hc = cont["h_convergence"]
     if hc.get("points_checked") and hc["max_relative_change"] > H_TOLERANCE:
         warnings.warn(
@@ -669,103 +548,6 @@ def parameter_response(
     )
 
 
-def _h_check(prob, branch, A, flags, H2, x_ref, f_ref, n_checks=6, mu=None, shooting=True) -> dict:
-    """Re-solve a few points (away from bifurcations, at their p) with ``H2`` harmonics: the change of the peaks,
-    and with ``mu (P, 2n)`` (the branch's multipliers) of the largest |multiplier| and of the stability labels.
-
-    The re-solved points get the same stability analysis as the branch
-    (:func:`rbh.nonlinear.stability.stability`: HBM monodromy, Hill's check,
-    shooting where contacts change and the label is not clear-cut)."""
-    from .response import MAX_STABILITY_STEPS
-    from .stability import STABILITY_TOL
-
-    if not H2:
-        return {}
-    P = len(branch.omega)
-    near = {j for i, k in enumerate(flags) if k for j in range(i - 2, i + 3)}
-    idx = [i for i in sorted(set(np.linspace(0, P - 1, min(n_checks, P)).astype(int).tolist())) if i not in near]
-    changes, at, per_point = [], [], []
-    for i in idx:
-        hb = prob.hb_at(branch.omega[i])
-        hb2 = hb.with_harmonics(H2, n_time=max(hb.n_time, default_time_samples(H2, prob.base.contact.exponent)))
-        try:
-            X2, _ = hb2.solve(hb.padded(branch.X[i], H2), prob.omega, x_ref, f_ref)
-        except NewtonFailure:
-            continue
-        A2 = hb2.peak_amplitudes(X2)
-        changes.append(float(np.max(np.abs(A2 - A[i])) / max(float(np.max(A[i])), 1e-300)))
-        at.append(float(branch.omega[i]))
-        rec = {"value": float(branch.omega[i]), "relative_change": changes[-1]}
-        if mu is not None:
-            st2 = stability(
-                hb2, X2[None], np.array([prob.omega]), steps=min(2 * hb2.n_time, MAX_STABILITY_STEPS), shooting=shooting
-            )
-            m1, m2 = float(np.abs(mu[i, 0])), float(np.abs(st2.multipliers[0, 0]))
-            rec.update(
-                {
-                    "max_multiplier": m1,
-                    "max_multiplier_check": m2,
-                    "stable": bool(m1 <= 1 + STABILITY_TOL),
-                    "stable_check": bool(m2 <= 1 + STABILITY_TOL),
-                    "stability_method_check": st2.method[0],
-                }
-            )
-        per_point.append(rec)
-    if not changes:
-        return {"H_check": H2, "points_checked": 0}
-    j = int(np.argmax(changes))
-    out = {
-        "H": prob.H,
-        "H_check": H2,
-        "points_checked": len(changes),
-        "max_relative_change": changes[j],
-        "at_value": at[j],
-        "per_point": per_point,
-    }
-    if mu is not None:
-        out.update(
-            {
-                "max_multiplier_change": max(abs(r["max_multiplier_check"] - r["max_multiplier"]) for r in per_point),
-                "labels_agree": all(r["stable"] == r["stable_check"] for r in per_point),
-                "label_differences_at_value": [r["value"] for r in per_point if r["stable"] != r["stable_check"]],
-            }
-        )
-    return out
-
-
-def _labels(prob, branch, shooting):
-    """Multipliers, methods, labels, extended-determinant signs, flags and (refined) bifurcation points."""
-    from .response import extended_det_signs
-    from .stability import STABILITY_TOL
-
-    mus, methods = [], []
-    for i in range(len(branch.omega)):
-        st = stability(prob.hb_at(branch.omega[i]), branch.X[i : i + 1], np.array([prob.omega]), shooting=shooting)
-        mus.append(st.multipliers[0])
-        methods.append(st.method[0])
-    mu = np.array(mus)
-    stable = np.abs(mu[:, 0]) <= 1 + STABILITY_TOL
-    det = extended_det_signs(prob, branch)
-    flags = bifurcations(mu, branch.tangent[:, -1], det)
-    points = []
-    for i, k in enumerate(flags):
-        if not k:
-            continue
-        rec = {"index": i, "kind": k, "value": float(branch.omega[i])}
-        if k == "fold":
-            got = refine_fold(prob, branch, i)
-            if got is not None:
-                rec.update({"value": got[1], "refined": True, "nearest_point_value": float(branch.omega[i])})
-        points.append(rec)
-    return mu, methods, stable, det, flags, points
-
-
-def _amplitudes(prob, branch):
-    """Peak amplitudes (P, n) at each point's p and the means (P, n)."""
-    A = np.array([prob.hb_at(p).peak_amplitudes(X) for X, p in zip(branch.X, branch.omega)])
-    return A, branch.X.reshape(len(branch.omega), -1, prob.hb0.n)[:, 0, :]
-
-
 def _crossing_branches(prob, branch, flags, key, unit, f_hz, H, m0, shooting, max_points, step, lo, hi) -> list:
     """The branches crossing ``branch`` at its branch points (:func:`rbh.nonlinear.continuation.switch_branch`
     with p in place of omega), each as a :class:`ParameterResult` with its own labels."""
@@ -795,8 +577,8 @@ def _crossing_branches(prob, branch, flags, key, unit, f_hz, H, m0, shooting, ma
             for o in out
         ):
             continue
-        mu, methods, stable, det, fl, pts = _labels(prob, b, shooting)
-        A, mean = _amplitudes(prob, b)
+        mu, methods, stable, det, fl, pts = branch_labels(prob, b, shooting)
+        A, mean = branch_amplitudes(prob, b)
         cont = {
             "n_points": len(b.omega),
             "stopped": "left the parameter range" if b.stopped == "left the frequency range" else b.stopped,
@@ -828,38 +610,3 @@ def _crossing_branches(prob, branch, flags, key, unit, f_hz, H, m0, shooting, ma
             )
         )
     return out
-
-
-def _aliasing_adapted(prob, run, n_time):
-    """Run the continuation, doubling the AFT samples (up to the frequency mode's bound) until the retained
-    harmonics of the nonlinear force change by at most the frequency mode's tolerance from N to 2N samples on a few
-    points of the branch; ``n_time`` given: no adaptation.  Returns (branch, the checks made)."""
-    from .response import ALIASING_TOLERANCE, MAX_TIME_SAMPLES, aliasing
-
-    checks = []
-    while True:
-        branch = run()
-        P = len(branch.omega)
-        idx = sorted(set(np.linspace(0, P - 1, min(8, P)).astype(int).tolist()))
-        a = max(aliasing(prob.hb_at(branch.omega[i]), branch.X[i : i + 1]) for i in idx)
-        checks.append({"time_samples": prob.n_time, "relative_change": a})
-        if n_time is not None or a <= ALIASING_TOLERANCE or 2 * prob.n_time > MAX_TIME_SAMPLES:
-            break
-        prob.with_time_samples(2 * prob.n_time)
-    if checks[-1]["relative_change"] > ALIASING_TOLERANCE:
-        warnings.warn(
-            f"AFT aliasing: the nonlinear force's harmonics change by {checks[-1]['relative_change']:.2g} "
-            f"(relative) from {prob.n_time} to {2 * prob.n_time} time samples; raise [nonlinear] time_samples",
-            NumericalWarning,
-        )
-    return branch, checks
-
-
-class _Points:
-    """Progress of the continuation without its frequency message (the continued value is not one)."""
-
-    def __init__(self, bar, key):
-        self.bar, self.key = bar, key
-
-    def update(self, step=1, message=""):
-        self.bar.update(step, message=f"continuing in {self.key}")
