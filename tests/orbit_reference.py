@@ -109,7 +109,7 @@ def integrate_orbit(model, f_hz: float, q0, v0, periods: int, *, rtol: float, pe
     atol = rtol * np.concatenate([np.full(n, x_s), np.full(n, x_s * w)])
     T = 1.0 / f_hz
     t_keep = (periods - periods_kept) * T
-    kw = {"rtol": rtol, "atol": atol}
+    kw = {"rtol": rtol, "atol": atol, "h0": T / 64}  # a first trial step of a period's 64th, not of the run's
     head = integrate_piecewise(rhs, 0.0, t_keep, np.concatenate([q0, v0]), **kw)
     tail = integrate_piecewise(rhs, t_keep, periods * T, head.y, dense=True, **kw)
     N = SAMPLES * periods_kept

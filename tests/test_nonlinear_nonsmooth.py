@@ -17,6 +17,7 @@ from rbh.errors import InputError
 from rbh.nonlinear import build_model
 from rbh.nonlinear.continuation import continue_branch, refine_fold, switch_branch
 from rbh.nonlinear.hbm import HarmonicBalance, default_time_samples
+from rbh.nonlinear.integrator import integrate_piecewise
 from rbh.nonlinear.response import aliasing, extended_det_signs, harmonic_balance_problem
 from rbh.nonlinear.shooting import shoot
 from rbh.nonlinear.stability import STABILITY_TOL, bifurcations, stability
@@ -211,23 +212,25 @@ def test_symmetry_breaking_is_a_branch_point_and_its_branch_equals_time_integrat
     T = 2 * np.pi / w
 
     def run(y0, periods):
-        return integrate(
-            np.eye(2),
-            0.02 * np.eye(2),
-            np.eye(2),
-            lambda t, q: g(q, 0)[0],
-            lambda t: np.array([0.05 * np.cos(w * t), 0.0]),
-            y0,
-            periods * T,
-            t_eval=np.linspace((periods - 1) * T, periods * T, 129),
-            rtol=1e-10,
-        )
+        """q (2, 129) over the last of ``periods`` periods: rbh's DOP853 loop (tests/test_nonlinear_integrator.py),
+        the tolerances of rbh.nonlinear.transient.integrate (rtol 1e-10, atol 1e-12 of the start's size)."""
+
+        def rhs(t, y):
+            q, v = y[:2], y[2:]
+            return np.concatenate([v, np.array([0.05 * np.cos(w * t), 0.0]) - g(q, 0)[0] - 0.02 * v - q])
+
+        # (a first trial step of a 64th of the period: one of the whole span overflows the cubic law)
+        kw = {"rtol": 1e-10, "atol": 1e-12 * max(float(np.max(np.abs(y0[:2]))), 1e-6), "h0": T / 64}
+        head = integrate_piecewise(rhs, 0.0, (periods - 1) * T, y0, **kw)
+        tail = integrate_piecewise(rhs, (periods - 1) * T, periods * T, head.y, dense=True, **kw)
+        ((_, _, dense),) = tail.segments
+        return dense(np.linspace((periods - 1) * T, periods * T, 129))
 
     # the planar solution past the branch point: a lateral nudge of 1e-6 grows (time integration)
     j = [p for p in range(1, len(br.omega)) if (br.omega[p - 1] - w) * (br.omega[p] - w) <= 0][0]
     Xp, _ = hb.solve(br.X[j], w, 1.0, 0.05)
     q0, v0 = hb.state_at(Xp, w)
-    grown = np.max(np.abs(run(np.concatenate([q0 + [0, 1e-6], v0]), 40).y[1]))
+    grown = np.max(np.abs(run(np.concatenate([q0 + [0, 1e-6], v0]), 40)[1]))
     assert grown > 1e-4
     # the asymmetric solution at that frequency is the steady state time integration returns to
     p = [p for p in range(1, len(b2.omega)) if (b2.omega[p - 1] - w) * (b2.omega[p] - w) <= 0][0]
@@ -235,8 +238,7 @@ def test_symmetry_breaking_is_a_branch_point_and_its_branch_equals_time_integrat
     a_hbm = hb.peak_amplitudes(Xa)
     assert a_hbm[1] > 0.3 and np.all(np.abs(stability(hb, Xa, w).multipliers) < 1)
     qa, va = hb.state_at(Xa, w)
-    sol = run(1.02 * np.concatenate([qa, va]), 300)
-    a_ti = np.ptp(sol.y[:2], axis=1) / 2
+    a_ti = np.ptp(run(1.02 * np.concatenate([qa, va]), 300), axis=1) / 2
     assert np.max(np.abs(a_ti - a_hbm)) / np.max(a_hbm) < 1e-3
 
 
