@@ -124,7 +124,6 @@ def test_floquet_multipliers_match_the_variational_equations(forced):
     assert np.max(np.abs(np.abs(mu) - np.abs(ref))) < 2e-3
 
 
-@pytest.mark.slow
 # (61.4 Hz, inside the multivalued range, is test_both_branches_equal_time_integration's)
 @pytest.mark.parametrize("f", [30.0, 61.0, 65.0, 150.0])
 def test_more_frequencies_equal_time_integration(forced, f):

@@ -163,15 +163,7 @@ def test_example_is_multivalued_near_the_resonance_like_the_4dof_one(example):
     assert np.any(np.all(gaps < 0, axis=1))  # instants with every contact of the rings open
 
 
-@pytest.mark.parametrize(
-    "f,branch,periods",
-    [
-        (61.4, 0, 12),
-        pytest.param(61.4, 2, 12, marks=pytest.mark.slow),
-        pytest.param(45.0, 0, 8, marks=pytest.mark.slow),
-        pytest.param(100.0, 0, 15, marks=pytest.mark.slow),
-    ],
-)
+@pytest.mark.parametrize("f,branch,periods", [(61.4, 0, 12), (61.4, 2, 12), (45.0, 0, 8), (100.0, 0, 15)])
 def test_harmonic_balance_equals_time_integration(example, f, branch, periods):
     """(b) The same extended model integrated in time from the HBM state perturbed by 1 % lands on it again."""
     model, r = example
