@@ -46,6 +46,11 @@ How the cage angle ``theta_c`` enters is the *contact mode*:
     ``theta_c = theta_0 + r Omega t`` with the cage speed ratio r: varying
     compliance at the ball-pass frequency Z r Omega.  Periodic (with that
     fundamental) only for a balanced rotor without other forcing.
+
+The model is built from a :class:`rbh.machine.Machine` by
+:func:`rbh.nonlinear.builder.build_model`; its contact law as functions of
+the phase, for the harmonic balance and the shooting, is in
+:mod:`rbh.nonlinear.contact_laws`.
 """
 
 from __future__ import annotations
