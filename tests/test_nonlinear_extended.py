@@ -337,9 +337,7 @@ def test_cli_hbm_simulate_and_nonlinear_modes_on_the_extended_model(cli, tmp_pat
     assert [x["link"] for x in out["model"]["contact_links"]] == ["inner-contact", "outer-contact"]
     assert not _unitless_numbers(out)
     # (a few amplitudes: the output's DOFs are the subject, the backbone is tests/test_nonlinear_modes.py's)
-    p = cli(
-        "nonlinear-modes", "hbm_forced_clearance_extended", "--mode", "1", "--points", "4", "--h-check", "0", "--json"
-    )
+    p = cli("nonlinear-modes", "hbm_forced_clearance_extended", "--mode", "1", "--points", "4", "--json")
     assert p.returncode == 0, p.stderr
     assert "y_r" in json.loads(p.stdout)["dofs"]
 
