@@ -192,12 +192,20 @@ def test_one_pair_on_a_new_system_equals_the_dense_solve(name):
 def test_a_pair_in_one_direction_assembles_that_direction_only(monkeypatch):
     monkeypatch.setenv("RBH_COMPILED", "0")  # the numpy path's entries (the compiled kernel assembles none)
     system = SYSTEMS["Zener bushing"]()
+    layer = system.link("support").stiffness._function.layer
+    calls = []
+    law = type(layer).diagonal_stiffness
+    monkeypatch.setattr(type(layer), "diagonal_stiffness", lambda self, w: calls.append(w.size) or law(self, w))
     receptance(system, OMEGA[:2000], "y_i", "y_o")
-    ent = system.cache["frf-direction-entries"][1]
-    assert ent._done[0] is None and ent._done[1] is not None
+    assert calls == [2000]
+    kept = system.cache["frf-direction-entries"][1]
+    # the two-node solve made D's y entries from the layer's values alone: no per-direction entries at all
+    assert kept._entries is None
     # the transmissibility in x then assembles x from the kept link values (the law is not evaluated again)
     f = OMEGA[:2000] / (2 * np.pi)
     T = rbh.frf(system, "x_i", "x", f, kind="transmissibility").H[:, 0, 0]
+    assert calls == [2000]
+    ent = kept._entries
     assert ent._done[0] is not None
     w = OMEGA[:2000]
     Hoo = _dense(system, w, ["x_i"], ["x_o"])[:, 0, 0]
@@ -338,16 +346,70 @@ def test_the_compiled_kernel_keeps_the_grid_s_link_values_and_repeats_its_bits(m
     assert _rel(T, ks * Hoo) < 1e-10
 
 
+def _material(name):
+    if name == "nu-zener":
+        from rbh.material_laws import FractionalZener
+
+        return FractionalZener(40e6, 2e9, 1e-9, 0.3, nu=0.49)
+    m = rbh.materials.load_material(name)
+    return m.at_temperature(313.15) if name == "pu-shore-90a-typical" else m
+
+
 @pytest.mark.parametrize(
     "name", ["pu-shore-90a-typical", "pu-shore-90a-dma-typical", "pu-shore-70a-typical", "pu-paper", "nu-zener"]
 )
 def test_shear_modulus_alone_equals_moduli_g_times_the_scale(name):
-    if name == "nu-zener":
-        from rbh.material_laws import FractionalZener
+    from rbh.material_laws import FractionalZener
 
-        m = FractionalZener(40e6, 2e9, 1e-9, 0.3, nu=0.49)
-    else:
-        m = rbh.materials.load_material(name)
+    m = _material(name)
+    # the fractional Zener law's own closed form (no cancellation) against E* - E_inf + ... and 3 K E / (9 K - E),
+    # which lose up to ~6 bits at low frequency (E_inf / E_0 ~ 60): the closed form is checked against mpmath
+    # below; the others are the same formula with the scale folded in
+    tol = 2e-13 if isinstance(m, FractionalZener) else 1e-15
     for scale in (1.0, 5408e-6 / 0.002):
         ref = _quiet(m.moduli, OMEGA).G * scale
-        assert _rel(_quiet(m.shear_modulus, OMEGA, scale), ref) < 1e-15
+        assert _rel(_quiet(m.shear_modulus, OMEGA, scale), ref) < tol
+
+
+def _mp_shear_modulus(m, omega):
+    """G* of a fractional Zener material at 40 digits: E* = E_inf - (E_inf - E_0) / (1 + (i omega tau a_T)^alpha)."""
+    mpmath = pytest.importorskip("mpmath")
+    with mpmath.workdps(40):
+        tau = mpmath.mpf(m.tau) * mpmath.mpf(10) ** mpmath.mpf(m.log10_shift())
+        out = []
+        for w in omega:
+            x = (1j * mpmath.mpf(float(w)) * tau) ** mpmath.mpf(m.alpha) if w else mpmath.mpc(0)
+            E = m.E_inf - (mpmath.mpf(m.E_inf) - m.E_0) / (1 + x)
+            if m.nu is not None:
+                G = E / (2 * (1 + mpmath.mpf(m.nu)))
+            else:
+                K = mpmath.mpf(m.bulk_modulus)
+                G = 3 * K * E / (9 * K - E)
+            out.append(complex(G))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", ["pu-shore-90a-typical", "pu-shore-70a-typical", "nu-zener"])
+def test_the_fractional_zener_shear_modulus_equals_mpmath_from_rest_to_the_glassy_plateau(name):
+    m = _material(name)
+    w = 2 * np.pi * np.concatenate([[0.0], np.geomspace(1e-6, 1e14, 300)])
+    ref = _mp_shear_modulus(m, w)
+    got = m.shear_modulus(w)
+    assert got[0].imag == 0 and got[0].real == pytest.approx(ref[0].real, rel=1e-15)
+    # a few ulp, real and imaginary parts each (r = (omega tau)^alpha by numpy's exp and log adds ~1 ulp)
+    assert np.max(np.abs(got.real - ref.real) / np.abs(ref.real)) < 2e-15
+    assert np.max(np.abs(got.imag - ref.imag)[1:] / np.abs(ref.imag)[1:]) < 4e-15
+
+
+
+def test_the_fractional_zener_shear_modulus_beyond_r_squared_s_range_equals_mpmath():
+    from rbh.material_laws import FractionalZener
+
+    m = FractionalZener(40e6, 2e9, 1e-9, 1.0, nu=0.49)  # alpha = 1: r = omega tau reaches 1e291
+    w = np.array([1e300, 1e200, 1e9, 1.0, 0.0])  # r^2 would overflow: the fractions in 1 / r above r = 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        G = m.shear_modulus(w)
+    ref = _mp_shear_modulus(m, w)
+    assert _rel(G, ref) < 2e-15
+    assert np.all(np.isfinite(G)) and G[0] == pytest.approx(2e9 / (2 * 1.49), rel=1e-15)

@@ -340,6 +340,46 @@ class FractionalZener(Material):
         out.imag *= scale
         return out
 
+    def shear_modulus(self, omega, scale: float = 1.0) -> np.ndarray:
+        """``scale`` times G*(omega), Pa times ``scale`` (see :meth:`Material.shear_modulus`), in closed form.
+
+        With x = (i omega tau)^alpha = r (c + i s), E* = (E_0 + E_inf x) / (1 + x), and G* (from nu, or from a
+        real bulk modulus K: 3 K E* / (9 K - E*)) is of the same form: G* = A (x + a) / (x + b), with
+        a = E_0 / E_inf and A, b = E_inf / (2 (1 + nu)), 1 or 3 K E_inf / (9 K - E_inf),
+        (9 K - E_0) / (9 K - E_inf) (9 K > E_inf: :meth:`Material._check_bulk_modulus`).  Hence
+
+            Re G* = A (r^2 + (a + b) c r + a b) / D,  Im G* = A (b - a) s r / D,  D = r^2 + 2 b c r + b^2,
+
+        every term positive (no cancellation, unlike E* - E_inf + ... at low frequency): a few real passes
+        instead of E* and a complex division (checked against mpmath in tests/test_fd_direct.py).
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        r = np.abs(omega)
+        r *= self.tau * 10.0 ** self.log10_shift()
+        if self.alpha != 1:
+            with np.errstate(divide="ignore"):  # ln 0 = -inf gives r = 0 at rest, as 0**alpha
+                np.log(r, out=r)
+            r *= self.alpha
+            np.exp(r, out=r)
+        E_0, E_inf = self.E_0, self.E_inf
+        a = E_0 / E_inf
+        if self.nu is not None:
+            A, b = scale * E_inf * (0.5 / (1.0 + self.nu)), 1.0
+        else:
+            K9 = 9.0 * self.bulk_modulus
+            A, b = scale * 3.0 * self.bulk_modulus * E_inf / (K9 - E_inf), (K9 - E_0) / (K9 - E_inf)
+        c, s = math.cos(0.5 * math.pi * self.alpha), math.sin(0.5 * math.pi * self.alpha)
+        if r.size and not r.max() < 1e150:
+            # r^2 would overflow: above r = 1 the same fractions divided by r^2 (in rho = 1 / r)
+            out = np.empty(r.shape, dtype=complex)
+            big = r > 1.0
+            out[~big] = _zener_fraction(r[~big], A, a, b, c, s)
+            rho = np.reciprocal(r[big])
+            D = (b * b * rho + 2.0 * b * c) * rho + 1.0
+            out[big] = A * (((a * b * rho + (a + b) * c) * rho + 1.0) + 1j * ((b - a) * s) * rho) / D
+            return out
+        return _zener_fraction(r, A, a, b, c, s)
+
     def _sup_modulus_ratio(self, storage_only: bool = False) -> float:
         # |E*|^2 / E' = 1 / J' (J* = 1/E*, itself a fractional Zener law whose storage part falls
         # monotonically from 1/E_0 to 1/E_inf); E' rises to E_inf: both suprema are E_inf, not attained
@@ -362,6 +402,27 @@ class FractionalZener(Material):
             "loss_peak_f_hz_at_T_ref": f_peak,
             "loss_peak_eta": eta_peak,
         }
+
+
+def _zener_fraction(r, A, a, b, c, s):
+    """A (x + a) / (x + b) at x = r (c + i s), r >= 0 (r^2 finite) real ndarray (overwritten): complex ndarray.
+
+    Re = A (r^2 + (a + b) c r + a b) / D and Im = A (b - a) s r / D with D = r^2 + 2 b c r + b^2
+    (:meth:`FractionalZener.shear_modulus`).
+    """
+    D = r + 2.0 * b * c
+    D *= r
+    D += b * b
+    np.divide(A, D, out=D)  # A / D
+    out = np.empty(r.shape, dtype=complex)
+    re = out.real
+    np.add(r, (a + b) * c, out=re)
+    re *= r
+    re += a * b
+    re *= D
+    np.multiply(r, (b - a) * s, out=out.imag)
+    out.imag *= D
+    return out
 
 
 @dataclass(frozen=True)

@@ -229,18 +229,23 @@ class _Table:
         if kind == "coupled":
             return None
         omega = np.asarray(omega, dtype=float)
-        out = []
-        for j in (0,) if kind == "isotropic" else (0, 3):
-            v = np.empty(omega.size, dtype=complex)
-            v.real = np.interp(omega, self.omega_t, self.flat[:, j].real)
-            v.imag = np.interp(omega, self.omega_t, self.flat[:, j].imag)
-            out.append(v)
-        return out[0], out[-1]
+        # np.interp of the complex column: its real and imaginary parts with one search of the table
+        x = np.interp(omega, self.omega_t, self._columns[0])
+        return x, (x if kind == "isotropic" else np.interp(omega, self.omega_t, self._columns[3]))
+
+    @property
+    def _columns(self):
+        """The table's four entries as contiguous complex columns, made once (the table is immutable)."""
+        found = self.__dict__.get("_columns_value")
+        if found is None:
+            found = self._columns_value = [np.ascontiguousarray(self.flat[:, j]) for j in range(4)]
+        return found
 
     def __getstate__(self):
         # the diagonal kind is derived: pickles and saved states stay the same whether or not it was found
         state = dict(self.__dict__)
         state.pop("_diagonal_kind", None)
+        state.pop("_columns_value", None)
         return state
 
 

@@ -380,6 +380,11 @@ def _direct_xy(system: System, omega: np.ndarray, in_idx, out_idx) -> "np.ndarra
             X = _compiled_pair(kernel, system, omega, pos, in_idx, out_idx)
             if X is not None:
                 return X
+        plan = _pair_plan(system, pos)
+        if plan is not None:
+            X = _pair_direct(system, plan, omega, in_idx, out_idx)
+            if X is not None:
+                return X
     X = np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
     if nf > CACHE_POINTS[1]:
         for a in range(0, nf, BLOCK):
@@ -531,14 +536,20 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
 
 
 class _LateEntries:
-    """:class:`_Entries` of a grid solved by the compiled kernel: the layer's values kept, the constant links'
-    values (``None`` in ``values``) made on first use."""
+    """:class:`_Entries` of a grid solved by a two-node solve (the compiled kernel or :func:`_pair_direct`):
+    the layer's values kept, the constant links' values (``None`` in ``values``) made on first use.
 
-    __slots__ = ("_system", "_omega", "_pos", "_values", "_entries")
+    ``values`` holds per link (link, node a, node b, zs): zs the values (z_x, z_y), None for a constant link,
+    or the link's index in the kept blocks ``parts`` [(start, stop, [(z_x, z_y) per link])], joined on first
+    use.
+    """
 
-    def __init__(self, system, omega, pos, values):
+    __slots__ = ("_system", "_omega", "_pos", "_values", "_entries", "parts")
+
+    def __init__(self, system, omega, pos, values, parts=None):
         self._system, self._omega, self._pos, self._values = system, omega, pos, values
         self._entries = None
+        self.parts = parts
 
     def _made(self) -> _Entries:
         if self._entries is None:
@@ -548,6 +559,8 @@ class _LateEntries:
                     k, c = lk.stiffness.diagonal_values(w), lk.damping.diagonal_values(w)
                     zx = _z(k[0], c[0], w)
                     zs = (zx, zx if _same(k[0], k[1]) and _same(c[0], c[1]) else _z(k[1], c[1], w))
+                elif isinstance(zs, int):
+                    zs = _joined([p[2][zs] for p in self.parts])
                 values.append((lk, a, b, zs))
             self._entries = _Entries(self._system, w, self._pos, values)
         return self._entries
@@ -565,8 +578,231 @@ class _LateEntries:
         return iter(self._made())
 
 
+def _joined(blocks):
+    """(z_x, z_y) of one link over the whole grid from its values per block (z_y is z_x where it was in each)."""
+    if len(blocks) == 1:
+        return blocks[0]
+
+    def join(values):
+        return values[0] if np.ndim(values[0]) == 0 else np.concatenate(values)
+
+    zx = join([zs[0] for zs in blocks])
+    return zx, (zx if all(zs[1] is zs[0] for zs in blocks) else join([zs[1] for zs in blocks]))
+
+
 def _touched(a, b, keys):
     """(entry, sign) of D that a link between nodes a and b (None: the foundation) enters."""
     for p, q, sg in ((a, a, 1.0), (b, b, 1.0), (a, b, -1.0), (b, a, -1.0)):
         if p is not None and q is not None:
             yield keys.index((p, q)), sg
+
+
+# --------------------------------------------------------------------------- two free nodes: the planned solve
+#: entries of a direction's 2x2 D in the order of the plan: (0, 0), (0, 1), (1, 0), (1, 1)
+_KEYS = ((0, 0), (0, 1), (1, 0), (1, 1))
+
+
+class _PairPlan:
+    """What a direction's D = [[d00, d01], [d10, d11]] of two free nodes is made of, read once from the links.
+
+    Per direction and entry: the constant links' stiffness kappa and damping gamma summed as Python numbers,
+    the mass mu (diagonal entries), and the indices of the frequency-dependent links whose values enter it.
+    The off-diagonal entries are kept negated (-d01, -d10: the numerators of the inverse's off-diagonal
+    entries), so that every link's value enters with a plus sign and no array is negated.
+    """
+
+    __slots__ = ("varying", "specs")
+
+    def __init__(self, varying, specs):
+        self.varying, self.specs = varying, specs
+
+
+def _pair_plan(system: System, pos):
+    """The :class:`_PairPlan` of a model with two free nodes (cached), or None when a constant link couples x
+    and y (the dense solve).  In Python numbers: a handful of links, where each array call would cost more."""
+    cache = system.cache
+    plan = cache.get("frf-pair-plan", False)
+    if plan is not False:
+        return plan
+    kx, ky, cx, cy = [0j] * 4, [0j] * 4, [0j] * 4, [0j] * 4
+    tx, ty = [[], [], [], []], [[], [], [], []]
+    varying = []
+    get = pos.get
+    for link in system.links:
+        p, q = get(link.a), get(link.b)
+        # the entries e = 2 row + column the link enters: +1 on its nodes' diagonal, -1 between them (stored
+        # negated: +1)
+        touched = [2 * r + c for r, c in ((p, p), (q, q), (p, q), (q, p)) if r is not None and c is not None]
+        if not link.is_constant:
+            j = len(varying)
+            varying.append(link)
+            for e in touched:
+                tx[e].append(j)
+                ty[e].append(j)
+            continue
+        (k00, k01), (k10, k11) = link.stiffness.constant_list[0]
+        (c00, c01), (c10, c11) = link.damping.constant_list[0]
+        if k01 or k10 or c01 or c10:
+            plan = None  # x and y couple: no plan
+            break
+        for e in touched:
+            kx[e] += k00
+            ky[e] += k11
+            cx[e] += c00
+            cy[e] += c11
+    else:
+        mu = [0.0] * 4
+        for node, r in pos.items():
+            mu[3 * r] = float(system.masses[node])
+        specs = tuple(
+            tuple((k[e], c[e], mu[e], tuple(t[e])) for e in range(4)) for k, c, t in ((kx, cx, tx), (ky, cy, ty))
+        )
+        plan = _PairPlan(tuple(varying), specs)
+    cache["frf-pair-plan"] = plan
+    return plan
+
+
+def _pair_values(varying, w):
+    """[(z_x, z_y)] of the frequency-dependent links at ``w`` (z = k + i omega c); None when one couples x and y."""
+    out = []
+    for link in varying:
+        k = link.stiffness.diagonal_values(w)
+        if k is None:
+            return None
+        c = link.damping.diagonal_values(w)
+        if c is None:
+            return None
+        zx = _z(k[0], c[0], w)
+        out.append((zx, zx if _same(k[0], k[1]) and _same(c[0], c[1]) else _z(k[1], c[1], w)))
+    return out
+
+
+def _pair_entry(spec, w, w2, zs, axis):
+    """One entry of D (the off-diagonal ones negated) over ``w``: a complex (nf,) array, or a number.
+
+    kappa + i omega gamma - omega^2 mu is written into the real and imaginary parts of a new array (no
+    complex pass), the frequency-dependent links' values then added or subtracted.
+    """
+    kappa, gamma, mu, terms = spec
+    if not terms and not mu and not gamma:
+        return kappa
+    out = np.empty(w.size, dtype=complex)
+    re, im = out.real, out.imag
+    kr, ki, gr, gi = kappa.real, kappa.imag, gamma.real, gamma.imag
+    # Re = kr - mu omega^2 - gi omega, Im = ki + gr omega
+    if mu:
+        np.multiply(w2, -mu, out=re)
+        if gi:
+            re -= gi * w
+        if kr:
+            re += kr
+    elif gi:
+        np.multiply(w, -gi, out=re)
+        if kr:
+            re += kr
+    else:
+        re.fill(kr)
+    if gr:
+        np.multiply(w, gr, out=im)
+        if ki:
+            im += ki
+    else:
+        im.fill(ki)
+    for j in terms:
+        np.add(out, zs[j][axis], out=out)
+    return out
+
+
+def _pair_block(plan, w, zs, axes, X, a, single):
+    """The asked entries of D^-1 over one block of frequencies ``w`` (X rows a:a + w.size), per direction.
+
+    h = n / det with n = d11, d00, -d01, -d10 and det = d00 d11 - d01 d10: one reciprocal pass, the entries
+    as products with it (the same formula whatever else is asked, so that an entry has the same bits alone
+    or with others); inf where det = 0 (an undamped resonance on the grid), never NaN.
+    Returns the one entry itself when ``single`` (X is then not written).
+    """
+    w2 = w * w
+    for axis, pairs in axes:
+        specs = plan.specs[axis]
+        wanted = {e for _, _, e in pairs}
+        d = [None] * 4
+        d[0] = _pair_entry(specs[0], w, w2, zs, axis)
+        d[3] = _pair_entry(specs[3], w, w2, zs, axis)
+        d[1] = _pair_entry(specs[1], w, w2, zs, axis)
+        d[2] = d[1] if specs[2] == specs[1] else _pair_entry(specs[2], w, w2, zs, axis)
+        det = d[0] * d[3]
+        det -= d[1] * d[2]
+        if np.count_nonzero(det) == det.size:
+            zero = None
+            inv = np.reciprocal(det, out=det)  # det is a temporary of its own
+        else:
+            zero = det == 0
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inv = np.reciprocal(det, out=det)
+        num = (d[3], d[1], d[2], d[0])
+        h = {}
+        for e in sorted(wanted):
+            he = num[e] * inv
+            if zero is not None:
+                he[zero] = np.inf
+            h[e] = he
+        if single:
+            return h[pairs[0][2]]
+        b = a + w.size
+        for r, col, e in pairs:
+            X[a:b, r, col] = h[e]
+    return None
+
+
+def _pair_direct(system: System, plan: _PairPlan, omega: np.ndarray, in_idx, out_idx) -> "np.ndarray | None":
+    """The direct solve of two free nodes by the plan, block by block; None when a link couples x and y.
+
+    The frequency-dependent links' values of a kept grid (:data:`CACHE_POINTS`) are kept on the system per
+    block (another output, kind or a transmissibility on the same grid does not evaluate the law again, and
+    solves from the same arrays: the same bits as the first call).
+    """
+    nf = omega.size
+    axes = []
+    for axis in (0, 1):
+        cols = [c for c, j in enumerate(in_idx) if j % 2 == axis]
+        rows = [r for r, j in enumerate(out_idx) if j % 2 == axis]
+        if cols and rows:
+            axes.append((axis, [(r, col, _KEYS.index((out_idx[r] // 2, in_idx[col] // 2))) for r in rows for col in cols]))
+    lo, hi = CACHE_POINTS
+    keep = lo <= nf <= hi
+    parts = None
+    if keep:
+        key = omega.tobytes()
+        hit = system.cache.get("frf-direction-entries")
+        if hit is not None and hit[0] == key:
+            parts = getattr(hit[1], "parts", None)
+    w_all = np.ascontiguousarray(omega, dtype=float)
+    if not axes or nf == 0:
+        # nothing of D is needed (an output that no input moves); the values are still evaluated, so that a
+        # coupling of x and y is found as on any other call
+        if parts is None and _pair_values(plan.varying, w_all[:BLOCK]) is None:
+            return None
+        return np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
+    single = len(axes) == 1 and len(axes[0][1]) == 1 and len(in_idx) == len(out_idx) == 1 and nf <= BLOCK
+    X = None if single else np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
+    made = parts is None
+    if made:
+        parts = []
+    blocks = parts if not made else ((a, min(nf, a + BLOCK), None) for a in range(0, nf, BLOCK))
+    for a, b, zs in blocks:
+        w = w_all if b - a == nf else w_all[a:b]
+        if zs is None:
+            zs = _pair_values(plan.varying, w)
+            if zs is None:
+                return None
+            if keep:
+                parts.append((a, b, zs))
+        h = _pair_block(plan, w, zs, axes, X, a, single)
+        if single:
+            X = h.reshape(nf, 1, 1)
+    if keep and made:
+        pos = _xy_nodes(system)
+        index = {id(lk): j for j, lk in enumerate(plan.varying)}
+        values = [(lk, pos.get(lk.a), pos.get(lk.b), index.get(id(lk))) for lk in system.links]
+        system.cache["frf-direction-entries"] = (key, _LateEntries(system, w_all, pos, values, parts))
+    return X

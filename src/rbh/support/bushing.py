@@ -175,6 +175,52 @@ def end_factor(G, bulk_compliance, inner_radius, thickness, length) -> np.ndarra
     )
 
 
+def _end_factor_of_mu2(mu2, length):
+    """1 - tanh(y) / y for y = mu L / 2 from mu^2 (complex, C-contiguous), or None outside the fast formulas.
+
+    The fast formulas hold where Re mu^2 > 1e-150 (the square root in real arithmetic: Re y = sqrt((|mu^2| +
+    Re mu^2) L^2 / 8), Im y = Im mu^2 L^2 / (8 Re y), no cancellation), |mu^2|^2 is finite and |y| >= 1/2
+    (|mu^2| >= 1 / L^2; below, 1 - tanh(y) / y needs its series).  There Re y >= |Im y| (arg mu^2 within
+    +-90 deg) and Re y >= 1 / sqrt(8), and tanh y comes from two real functions by the addition theorem
+
+        tanh(p + i q) = (tanh p + i tan q) / (1 + i tanh p tan q),   tanh p = (1 - e) / (1 + e), e = exp(-2 p)
+
+    (e <= exp(-1 / sqrt 2): no cancellation): an exponential and a tangent of real arrays, ~2/3 of the cost of
+    the complex exponential exp(-2 y), and 1 - tanh(y) / y as one complex division.
+    """
+    A, B = mu2.real, mu2.imag
+    r2 = A * A
+    r2 += B * B
+    L2 = length * length
+    if not (r2.size and A.min() > 1e-150 and r2.min() * (L2 * L2) >= 1.0 and r2.max() < math.inf):
+        return None
+    p = np.sqrt(r2)  # |mu^2|
+    p += A
+    p *= L2 / 8
+    np.sqrt(p, out=p)  # Re y
+    q = np.multiply(B, L2 / 8)
+    q /= p  # Im y
+    e = np.multiply(p, -2.0)
+    np.exp(e, out=e)
+    T = np.subtract(1.0, e)
+    e += 1.0
+    T /= e  # tanh(Re y)
+    tq = np.tan(q)
+    # (1 - tanh(y) / y) = 1 - (T + i tq) / ((1 + i T tq) y), (1 + i u)(p + i q) = (p - u q) + i (q + u p)
+    u = np.multiply(T, tq, out=e)
+    den = np.empty(p.shape, dtype=complex)
+    np.multiply(u, q, out=den.real)
+    np.subtract(p, den.real, out=den.real)
+    np.multiply(u, p, out=den.imag)
+    den.imag += q
+    out = np.empty(p.shape, dtype=complex)
+    out.real = T
+    out.imag = tq
+    out /= den
+    np.subtract(1.0, out, out=out)
+    return out
+
+
 def thin_layer_bush_stiffness(
     G, bulk_compliance, inner_radius: float, thickness: float, length: float, infinite: bool = False
 ) -> np.ndarray:
@@ -193,20 +239,22 @@ def thin_layer_bush_stiffness(
     if infinite:
         ends = 1.0
     else:
-        # mu computed once (end_factor would take the square root again); Re mu^2 >= 1/R^2 > 0 whenever
-        # Re(G/K) >= 0, so the real-arithmetic square root applies
-        y = _sqrt_right(mu2)
-        y *= length / 2
-        ends = _ends(y)
-    # k = pi R L G [(12 / t^3)(1 - 2 G / (3 K)) ends / mu^2 + 3 / t], in place: one array, each pass a sweep
-    k = np.multiply(GK, -2 / 3)
-    k += 1
+        # Re mu^2 >= 1/R^2 > 0 whenever Re(G/K) >= 0: the end factor from mu^2 in real arithmetic
+        # (_end_factor_of_mu2); elsewhere mu once (end_factor would take the square root again) and _ends
+        ends = _end_factor_of_mu2(mu2, float(length)) if mu2.ndim == 1 and np.ndim(length) == 0 else None
+        if ends is None:
+            y = _sqrt_right(mu2)
+            y *= length / 2
+            ends = _ends(y)
+    # k = pi R L G [(12 / t^3)(1 - 2 G / (3 K)) ends / mu^2 + 3 / t], the constants folded: one array, each
+    # pass a sweep
+    c1, c3 = np.pi * R * length * 12 / t**3, np.pi * R * length * 3 / t
+    k = np.multiply(GK, -2 / 3 * c1)
+    k += c1
     k *= ends
     k /= mu2
-    k *= 12 / t**3
-    k += 3 / t
+    k += c3
     k *= G
-    k *= np.pi * R * length
     return k
 
 
