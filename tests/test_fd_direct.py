@@ -413,3 +413,28 @@ def test_the_fractional_zener_shear_modulus_beyond_r_squared_s_range_equals_mpma
     ref = _mp_shear_modulus(m, w)
     assert _rel(G, ref) < 2e-15
     assert np.all(np.isfinite(G)) and G[0] == pytest.approx(2e9 / (2 * 1.49), rel=1e-15)
+
+
+def _mp_end_factor(y):
+    mpmath = pytest.importorskip("mpmath")
+    with mpmath.workdps(40):
+        return np.array([complex(1 - mpmath.tanh(mpmath.mpc(v)) / mpmath.mpc(v)) for v in y])
+
+
+def test_the_end_factor_from_mu_squared_equals_mpmath_and_leaves_other_arguments_to_the_series():
+    from rbh.support.bushing import _end_factor_of_mu2
+
+    L = 0.04
+    # |y| from 1/2 to 2000, arg(mu^2) from 0 to 89.9 deg either way (Im y up to Re y: tan q through its poles)
+    r = np.geomspace(1.001 / L**2, (4000 / L) ** 2, 400)
+    for phase in (0.0, 0.3, -0.9, 1.4, -1.5693):
+        mu2 = r * np.exp(1j * phase)
+        got = _end_factor_of_mu2(mu2, L)
+        y = np.sqrt(mu2) * L / 2
+        ref = _mp_end_factor(y)
+        assert np.max(np.abs(got - ref) / np.abs(ref)) < 1e-13, phase
+        assert _rel(got, _ends(y)) < 1e-13  # and the complex-exponential route
+    assert _end_factor_of_mu2(np.array([0.9 / L**2 + 0j, 4.0 / L**2]), L) is None  # |y| < 1/2: the series
+    assert _end_factor_of_mu2(np.array([-1.0 + 1e6j, 4.0 / L**2]), L) is None  # Re mu^2 <= 0
+    assert _end_factor_of_mu2(np.array([1e160 + 1e160j]), L) is None  # |mu^2|^2 beyond the double range
+    assert _end_factor_of_mu2(np.array([], dtype=complex), L) is None

@@ -189,10 +189,12 @@ def _end_factor_of_mu2(mu2, length):
     the complex exponential exp(-2 y), and 1 - tanh(y) / y as one complex division.
     """
     A, B = mu2.real, mu2.imag
+    if not (A.size and A.min() > 1e-150 and np.abs(mu2.view(np.float64)).max() < 1e150):
+        return None  # (|mu^2|^2 stays finite, and by Re mu^2 > 1e-150 normal)
     r2 = A * A
     r2 += B * B
     L2 = length * length
-    if not (r2.size and A.min() > 1e-150 and r2.min() * (L2 * L2) >= 1.0 and r2.max() < math.inf):
+    if not r2.min() * (L2 * L2) >= 1.0:
         return None
     p = np.sqrt(r2)  # |mu^2|
     p += A
