@@ -438,3 +438,19 @@ def test_the_end_factor_from_mu_squared_equals_mpmath_and_leaves_other_arguments
     assert _end_factor_of_mu2(np.array([-1.0 + 1e6j, 4.0 / L**2]), L) is None  # Re mu^2 <= 0
     assert _end_factor_of_mu2(np.array([1e160 + 1e160j]), L) is None  # |mu^2|^2 beyond the double range
     assert _end_factor_of_mu2(np.array([], dtype=complex), L) is None
+
+
+@pytest.mark.parametrize("alpha", [0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0, 0.3, 0.61])
+def test_the_fractional_power_equals_mpmath_and_is_exact_at_rest(alpha):
+    mpmath = pytest.importorskip("mpmath")
+    from rbh.material_laws import _fractional_power
+
+    x = np.concatenate([[0.0, 5e-324, 1e-300], np.geomspace(1e-200, 1e300, 1000)])
+    got = _fractional_power(x.copy(), alpha)
+    with mpmath.workdps(30):
+        ref = np.array([float(mpmath.mpf(float(v)) ** mpmath.mpf(alpha)) for v in x])
+    assert got[0] == 0.0 and np.all(got[1:] > 0)
+    # alpha = j / 8 by square roots: a few ulp; else exp(alpha ln x): ~|alpha ln x| ulp (ln x up to 690)
+    tol = 6e-16 if alpha * 8 == int(alpha * 8) else 1e-13
+    assert np.max(np.abs(got - ref)[1:] / ref[1:]) < tol
+    assert np.array_equal(_fractional_power(np.array([np.inf]), alpha), [np.inf])

@@ -356,11 +356,7 @@ class FractionalZener(Material):
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         r = np.abs(omega)
         r *= self.tau * 10.0 ** self.log10_shift()
-        if self.alpha != 1:
-            with np.errstate(divide="ignore"):  # ln 0 = -inf gives r = 0 at rest, as 0**alpha
-                np.log(r, out=r)
-            r *= self.alpha
-            np.exp(r, out=r)
+        r = _fractional_power(r, self.alpha)
         E_0, E_inf = self.E_0, self.E_inf
         a = E_0 / E_inf
         if self.nu is not None:
@@ -402,6 +398,37 @@ class FractionalZener(Material):
             "loss_peak_f_hz_at_T_ref": f_peak,
             "loss_peak_eta": eta_peak,
         }
+
+
+#: alpha = j / 8 (0 < j < 8): x^alpha as products of sqrt(x), x^(1/4), x^(1/8)
+_DYADIC = {j / 8: tuple(k for k in (1, 2, 3) if (j >> (3 - k)) & 1) for j in range(1, 8)}
+
+
+def _fractional_power(x: np.ndarray, alpha: float) -> np.ndarray:
+    """x^alpha of x >= 0 (float ndarray, overwritten), 0 <= alpha <= 1.
+
+    For alpha = j / 8 by repeated square roots (x^(1/2), x^(1/4), x^(1/8): each correctly rounded, ~4x
+    cheaper than a logarithm and an exponential, exact at x = 0 and more accurate); else exp(alpha ln x)
+    (ln 0 = -inf gives 0 at rest, as 0**alpha).
+    """
+    if alpha == 1:
+        return x
+    roots = _DYADIC.get(alpha)
+    if roots is None:
+        with np.errstate(divide="ignore"):
+            np.log(x, out=x)
+        x *= alpha
+        np.exp(x, out=x)
+        return x
+    out = None
+    for k in range(1, roots[-1] + 1):
+        np.sqrt(x, out=x)  # x^(1 / 2^k)
+        if k in roots:
+            if out is None:
+                out = x.copy() if k != roots[-1] else x
+            else:
+                out *= x
+    return out
 
 
 def _zener_fraction(r, A, a, b, c, s):
