@@ -524,13 +524,22 @@ class TabulatedMaterial(Material):
                 ValidityWarning,
                 stacklevel=3,
             )
-        # linear in log f; np.interp holds the end values outside the table (-inf included)
-        E = np.interp(ln_f, ln_t, ln_E)
+        # linear in log f; np.interp holds the end values outside the table (-inf included): ln E' and eta
+        # as the real and imaginary parts of one complex column (one search of the table for both)
+        out = np.interp(ln_f, ln_t, self._ln_modulus_and_loss)
+        E = out.real
         np.exp(E, out=E)
-        out = np.empty(E.shape, dtype=complex)
-        out.real = E
-        np.multiply(E, np.interp(ln_f, ln_t, self.loss_factor), out=out.imag)
+        out.imag *= E
         return out
+
+    @property
+    def _ln_modulus_and_loss(self) -> np.ndarray:
+        """ln E' + i eta of the table, made once (the material is immutable)."""
+        t = self.__dict__.get("_ln_modulus_and_loss_value")
+        if t is None:
+            t = self._ln_table[1] + 1j * self.loss_factor
+            object.__setattr__(self, "_ln_modulus_and_loss_value", t)  # frozen dataclass: a cache, not a field
+        return t
 
     @property
     def _ln_table(self) -> tuple[np.ndarray, np.ndarray]:
@@ -545,6 +554,7 @@ class TabulatedMaterial(Material):
         # the cache is derived: pickles and saved states stay the same whether or not it was filled
         state = dict(self.__dict__)
         state.pop("_ln_table_value", None)
+        state.pop("_ln_modulus_and_loss_value", None)
         return state
 
     def _sup_modulus_ratio(self, storage_only: bool = False) -> float:

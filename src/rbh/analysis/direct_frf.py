@@ -732,7 +732,7 @@ def _pair_block(plan, w, zs, axes, X, a, single):
         d[2] = d[1] if specs[2] == specs[1] else _pair_entry(specs[2], w, w2, zs, axis)
         det = d[0] * d[3]
         det -= d[1] * d[2]
-        if np.count_nonzero(det) == det.size:
+        if det.all():  # (cheaper than a count or a comparison)
             zero = None
             inv = np.reciprocal(det, out=det)  # det is a temporary of its own
         else:

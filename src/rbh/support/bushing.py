@@ -235,8 +235,7 @@ def thin_layer_bush_stiffness(
     Kc = np.asarray(bulk_compliance, dtype=complex)
     R = inner_radius + thickness / 2
     t = thickness
-    GK = G * Kc  # G / K, used twice
-    mu2 = GK * (12 / t**2)
+    mu2 = G * (Kc * (12 / t**2))  # 1/R^2 + 12 G / (K t^2)
     mu2 += 1 / R**2
     if infinite:
         ends = 1.0
@@ -249,10 +248,11 @@ def thin_layer_bush_stiffness(
             y *= length / 2
             ends = _ends(y)
     # k = pi R L G [(12 / t^3)(1 - 2 G / (3 K)) ends / mu^2 + 3 / t], the constants folded: one array, each
-    # pass a sweep
+    # pass a sweep; 1 - 2 G / (3 K) = 1 + t^2 / (18 R^2) - (t^2 / 18) mu^2 (G / K not kept: the same absolute
+    # round-off, ~1 ulp of 1 + t^2 / (18 R^2))
     c1, c3 = np.pi * R * length * 12 / t**3, np.pi * R * length * 3 / t
-    k = np.multiply(GK, -2 / 3 * c1)
-    k += c1
+    k = np.multiply(mu2, -c1 * t**2 / 18)
+    k += c1 * (1 + t**2 / (18 * R**2))
     k *= ends
     k /= mu2
     k += c3
