@@ -441,14 +441,14 @@ def _zener_fraction(r, A, a, b, c, s):
     D *= r
     D += b * b
     np.divide(A, D, out=D)  # A / D
+    N = np.add(r, (a + b) * c)
+    N *= r
+    N += a * b
+    r *= (b - a) * s
+    # the passes on contiguous arrays, one write into each (strided) part of the result
     out = np.empty(r.shape, dtype=complex)
-    re = out.real
-    np.add(r, (a + b) * c, out=re)
-    re *= r
-    re += a * b
-    re *= D
-    np.multiply(r, (b - a) * s, out=out.imag)
-    out.imag *= D
+    np.multiply(N, D, out=out.real)
+    np.multiply(r, D, out=out.imag)
     return out
 
 

@@ -617,6 +617,15 @@ class _PairPlan:
         self.varying, self.specs = varying, specs
 
 
+#: the entries e = 2 row + column of a direction's D that a link between free-node positions (p, q) enters
+#: (None: the foundation or a fixed node): +1 on its nodes' diagonal, -1 between them (stored negated: +1)
+_TOUCHED = {
+    (p, q): tuple(2 * r + c for r, c in ((p, p), (q, q), (p, q), (q, p)) if r is not None and c is not None)
+    for p in (None, 0, 1)
+    for q in (None, 0, 1)
+}
+
+
 def _pair_plan(system: System, pos):
     """The :class:`_PairPlan` of a model with two free nodes (cached), or None when a constant link couples x
     and y (the dense solve).  In Python numbers: a handful of links, where each array call would cost more."""
@@ -625,20 +634,17 @@ def _pair_plan(system: System, pos):
     if plan is not False:
         return plan
     kx, ky, cx, cy = [0j] * 4, [0j] * 4, [0j] * 4, [0j] * 4
-    tx, ty = [[], [], [], []], [[], [], [], []]
+    terms = [[], [], [], []]  # the same in x and y: a link's values enter both directions' entries alike
     varying = []
     get = pos.get
     for link in system.links:
-        p, q = get(link.a), get(link.b)
-        # the entries e = 2 row + column the link enters: +1 on its nodes' diagonal, -1 between them (stored
-        # negated: +1)
-        touched = [2 * r + c for r, c in ((p, p), (q, q), (p, q), (q, p)) if r is not None and c is not None]
-        if not link.is_constant:
+        touched = _TOUCHED[get(link.a), get(link.b)]
+        k, c = link.stiffness._constant, link.damping._constant
+        if k is None or c is None:
             j = len(varying)
             varying.append(link)
             for e in touched:
-                tx[e].append(j)
-                ty[e].append(j)
+                terms[e].append(j)
             continue
         (k00, k01), (k10, k11) = link.stiffness.constant_list[0]
         (c00, c01), (c10, c11) = link.damping.constant_list[0]
@@ -654,10 +660,14 @@ def _pair_plan(system: System, pos):
         mu = [0.0] * 4
         for node, r in pos.items():
             mu[3 * r] = float(system.masses[node])
-        specs = tuple(
-            tuple((k[e], c[e], mu[e], tuple(t[e])) for e in range(4)) for k, c, t in ((kx, cx, tx), (ky, cy, ty))
+        t = [tuple(v) for v in terms]
+        plan = _PairPlan(
+            tuple(varying),
+            (
+                tuple(zip(kx, cx, mu, t)),
+                tuple(zip(ky, cy, mu, t)),
+            ),
         )
-        plan = _PairPlan(tuple(varying), specs)
     cache["frf-pair-plan"] = plan
     return plan
 
