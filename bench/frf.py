@@ -19,6 +19,7 @@ that carry over between machines.
 
     PYTHONPATH=src:bench python bench/frf.py
     PYTHONPATH=src:bench python bench/frf.py --compiled   # numpy vs numba kernels (rbh.analysis.compiled)
+    PYTHONPATH=src:bench python bench/frf.py --fd         # the frequency-dependent rows alone
 """
 
 from __future__ import annotations
@@ -102,7 +103,7 @@ def batched_solve(system, w, i_in, i_out):
     return np.linalg.solve(D, rhs)[:, i_out, 0]
 
 
-def main(sizes=(2_000, 200_000)):
+def main(sizes=(2_000, 200_000), constant=True):
     system = rbh.load_machine("paper").system()
     M, C, K = system.constant_matrices()
     i_in, i_out = system.index("y_i"), system.index("y_o")
@@ -138,27 +139,9 @@ def main(sizes=(2_000, 200_000)):
                 out[k] = np.linalg.solve(K + 1j * wk * C - wk**2 * M, e)[i_out]
             return out
 
-        receptance(system, w, "y_i", "y_o")
-        tw, tc, H = best(lambda: receptance(system, w, "y_i", "y_o")[:, 0, 0], repeat)
+        if constant:
+            status |= _constant_rows(system, w, npts, repeat, batched, naive, nl, row)
 
-        def cold():
-            system.cache.clear()
-            return receptance(system, w, "y_i", "y_o")[:, 0, 0]
-
-        cw, cc, _ = best(cold, repeat)
-        fw, fc, _ = best(lambda: receptance(fresh(system), w, "y_i", "y_o")[:, 0, 0], repeat)
-        bw, bc, Hb = best(batched, max(3, repeat // 5))
-        nw, nc, Hn = best(naive, 1 if npts > 10_000 else 3)
-        row(npts, "paper: rbh warm", tw, tc, bc)
-        row(npts, "paper: rbh cold cache", cw, cc, bc)
-        row(npts, "paper: rbh fresh System", fw, fc, bc)
-        row(npts, "paper: batched numpy.linalg.solve", bw, bc, bc)
-        print(
-            f"{npts:>8} {'paper: naive solve loop':<40} {nl / nw:>11.3e} {nl / nc:>11.3e} {bc / npts * nl / nc:>9.2f}x"
-        )
-        err = max(np.max(np.abs(H[:nl] - Hn) / np.abs(Hn)), np.max(np.abs(H - Hb) / np.abs(Hb)))
-        print(f"{npts:>8} paper: max relative difference to the solves {err:.1e}")
-        status |= err > 1e-10
         for name, fd in frequency_dependent_systems().items():
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # the DMA table is held outside its frequency range
@@ -175,6 +158,29 @@ def main(sizes=(2_000, 200_000)):
     if status:
         print("ERROR: methods disagree", file=sys.stderr)
     return int(status)
+
+
+def _constant_rows(system, w, npts, repeat, batched, naive, nl, row):
+    """The paper model's rows (constant coefficients); True when the methods disagree."""
+    receptance(system, w, "y_i", "y_o")
+    tw, tc, H = best(lambda: receptance(system, w, "y_i", "y_o")[:, 0, 0], repeat)
+
+    def cold():
+        system.cache.clear()
+        return receptance(system, w, "y_i", "y_o")[:, 0, 0]
+
+    cw, cc, _ = best(cold, repeat)
+    fw, fc, _ = best(lambda: receptance(fresh(system), w, "y_i", "y_o")[:, 0, 0], repeat)
+    bw, bc, Hb = best(batched, max(3, repeat // 5))
+    nw, nc, Hn = best(naive, 1 if npts > 10_000 else 3)
+    row(npts, "paper: rbh warm", tw, tc, bc)
+    row(npts, "paper: rbh cold cache", cw, cc, bc)
+    row(npts, "paper: rbh fresh System", fw, fc, bc)
+    row(npts, "paper: batched numpy.linalg.solve", bw, bc, bc)
+    print(f"{npts:>8} {'paper: naive solve loop':<40} {nl / nw:>11.3e} {nl / nc:>11.3e} {bc / npts * nl / nc:>9.2f}x")
+    err = max(np.max(np.abs(H[:nl] - Hn) / np.abs(Hn)), np.max(np.abs(H - Hb) / np.abs(Hb)))
+    print(f"{npts:>8} paper: max relative difference to the solves {err:.1e}")
+    return bool(err > 1e-10)
 
 
 def compiled_main(sizes=(2_000, 20_000, 200_000)):
@@ -232,4 +238,4 @@ def compiled_main(sizes=(2_000, 20_000, 200_000)):
 if __name__ == "__main__":
     if "--compiled" in sys.argv[1:]:
         sys.exit(compiled_main())
-    sys.exit(main())
+    sys.exit(main(constant="--fd" not in sys.argv[1:]))

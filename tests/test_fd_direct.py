@@ -401,7 +401,6 @@ def test_the_fractional_zener_shear_modulus_equals_mpmath_from_rest_to_the_glass
     assert np.max(np.abs(got.imag - ref.imag)[1:] / np.abs(ref.imag)[1:]) < 4e-15
 
 
-
 def test_the_fractional_zener_shear_modulus_beyond_r_squared_s_range_equals_mpmath():
     from rbh.material_laws import FractionalZener
 
@@ -454,3 +453,18 @@ def test_the_fractional_power_equals_mpmath_and_is_exact_at_rest(alpha):
     tol = 6e-16 if alpha * 8 == int(alpha * 8) else 1e-13
     assert np.max(np.abs(got - ref)[1:] / ref[1:]) < tol
     assert np.array_equal(_fractional_power(np.array([np.inf]), alpha), [np.inf])
+
+
+@pytest.mark.parametrize("name", ["Zener bushing", "DMA-table shear pad", "tabulated K(f), k_x != k_y"])
+def test_the_two_node_solve_repeats_its_bits_on_a_kept_grid_alone_or_with_other_entries(monkeypatch, name):
+    monkeypatch.setenv("RBH_COMPILED", "0")
+    monkeypatch.setattr(direct_frf, "BLOCK", 700)  # a kept grid of several blocks
+    system = SYSTEMS[name]()
+    w = OMEGA[:2001]
+    H = _quiet(receptance, System(system.masses, system.links), w, "y_i", "y_o")
+    assert np.array_equal(_quiet(receptance, system, w, "y_i", "y_o"), H)  # law evaluated
+    assert np.array_equal(_quiet(receptance, system, w, "y_i", "y_o"), H)  # the kept values
+    both = _quiet(receptance, system, w, ["x_i", "y_i"], ["y_o", "x_o", "y_i"])
+    assert np.array_equal(both[:, :1, 1:], H)
+    assert not np.any(both[:, 0, 0]) and not np.any(both[:, 1, 1])  # x and y decoupled
+    assert _pointwise(both, _dense(system, w, ["x_i", "y_i"], ["y_o", "x_o", "y_i"])) < RTOL

@@ -777,7 +777,9 @@ def _pair_direct(system: System, plan: _PairPlan, omega: np.ndarray, in_idx, out
         cols = [c for c, j in enumerate(in_idx) if j % 2 == axis]
         rows = [r for r, j in enumerate(out_idx) if j % 2 == axis]
         if cols and rows:
-            axes.append((axis, [(r, col, _KEYS.index((out_idx[r] // 2, in_idx[col] // 2))) for r in rows for col in cols]))
+            axes.append(
+                (axis, [(r, col, _KEYS.index((out_idx[r] // 2, in_idx[col] // 2))) for r in rows for col in cols])
+            )
     lo, hi = CACHE_POINTS
     keep = lo <= nf <= hi
     parts = None
