@@ -726,9 +726,10 @@ def _pair_entry(spec, w, w2, zs, axis):
 def _pair_block(plan, w, zs, axes, X, a, single):
     """The asked entries of D^-1 over one block of frequencies ``w`` (X rows a:a + w.size), per direction.
 
-    h = n / det with n = d11, d00, -d01, -d10 and det = d00 d11 - d01 d10: one reciprocal pass, the entries
-    as products with it (the same formula whatever else is asked, so that an entry has the same bits alone
-    or with others); inf where det = 0 (an undamped resonance on the grid), never NaN.
+    h = n / det with n = d11, d00, -d01, -d10 and det = d00 d11 - d01 d10, one division per asked entry (the
+    same formula whatever else is asked, so that an entry has the same bits alone or with others; one pass
+    fewer than a reciprocal and a product for the usual single pair); inf where det = 0 (an undamped
+    resonance on the grid), never NaN.
     Returns the one entry itself when ``single`` (X is then not written).
     """
     w2 = w * w
@@ -742,19 +743,18 @@ def _pair_block(plan, w, zs, axes, X, a, single):
         d[2] = d[1] if specs[2] == specs[1] else _pair_entry(specs[2], w, w2, zs, axis)
         det = d[0] * d[3]
         det -= d[1] * d[2]
-        if det.all():  # (cheaper than a count or a comparison)
-            zero = None
-            inv = np.reciprocal(det, out=det)  # det is a temporary of its own
-        else:
-            zero = det == 0
-            with np.errstate(divide="ignore", invalid="ignore"):
-                inv = np.reciprocal(det, out=det)
+        zero = None if det.all() else det == 0  # (all: cheaper than a count or a comparison)
         num = (d[3], d[1], d[2], d[0])
         h = {}
+        last = max(wanted)
         for e in sorted(wanted):
-            he = num[e] * inv
-            if zero is not None:
-                he[zero] = np.inf
+            out = det if e == last else None  # det is a temporary of its own: the last entry written into it
+            if zero is None:
+                he = np.divide(num[e], det, out=out)
+            else:
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    he = np.divide(num[e], det, out=out)
+                he[zero] = np.inf  # an undamped resonance on the grid: unbounded, never NaN
             h[e] = he
         if single:
             return h[pairs[0][2]]
