@@ -4,30 +4,36 @@ Imported only through :func:`rbh.analysis.compiled.law_kernels`.  A scalar
 loop that calls ``log``, ``exp`` and the complex exponential per point is no
 faster than numpy here (numpy's transcendental functions are vectorised,
 numba's scalar calls are not: measured 160-200 ns per point for the bushing,
-as slow as the numpy passes).  So the transcendental functions stay numpy's
-whole-array calls, and the arithmetic between them, which numpy does in
-some forty passes over memory, is fused into two compiled loops:
+as slow as the numpy passes).  So r = (omega tau)^alpha stays numpy's
+whole-array square roots (or log and exp), and the rest, which numpy does in
+some sixty passes over memory, is fused into two compiled loops (the one
+exponential and one tangent per point that the end factor needs since round
+5 are scalar calls in the loop: cheaper than numpy's complex exponential
+pass they replace, docs/benchmarks.md):
 
-* :func:`moduli_mu` — from r = (omega tau)^alpha (numpy's log and exp): the
+* :func:`moduli_mu` — from r = (omega tau)^alpha: the
   fractional Zener modulus of :meth:`rbh.material_laws.FractionalZener._modulus`
   (E* = E_inf - (E_inf - E_0)(1 + r e^{i pi alpha / 2}) / |1 + x|^2), G* and 1/K* of
   :meth:`rbh.material_laws.Material.moduli` (nu or a real bulk modulus), and
   for the thin-layer bushing mu^2 = 1/R^2 + 12 G/(K t^2) and y = mu L / 2
-  (a real-arithmetic square root, Re mu^2 > 0) with -2 y for numpy's
-  complex exponential;
-* :func:`layer_pair` — from e = exp(-2 y): the bushing's end factor
-  1 - (1 - e)/((1 + e) y) and thin-layer stiffness
+  (a real-arithmetic square root, Re mu^2 > 0);
+* :func:`layer_pair` — the bushing's end factor 1 - tanh(y) / y with
+  tanh y = (tanh p + i tan q) / (1 + i tanh p tan q), y = p + i q
+  (``math.exp`` and ``math.tan`` in the loop: no complex exponential, whose
+  numpy pass was the largest cost) and thin-layer stiffness
   (:func:`rbh.support.bushing.thin_layer_bush_stiffness`) or the shear
   pad's G* A / t, then D's entries of one direction for two free nodes
   (each a constant part kappa + i omega gamma - omega^2 mu plus the layer's
   value times a sign) and the asked entries of its inverse by the closed
-  form of :func:`rbh.analysis.direct_frf._inverse_2x2` (its entries times 1/det, here as
-  conj(det) / |det|^2; inf where det = 0).
+  form n / det of the numpy path (:func:`rbh.analysis.direct_frf._pair_block`; here
+  n conj(det) / |det|^2; inf where det = 0).
 
-The formulas are the numpy path's, so the two agree to round-off
-(tests/test_fd_direct.py, 1e-12).  :func:`moduli_mu` reports arguments
-outside the fast formulas (|y| < 1/2, where (1 - e)/(1 + e) loses digits,
-or Re mu^2 <= 0), and the caller then takes the numpy path.  Signatures are
+The formulas are the numpy path's (E* then G*, where the numpy path now uses
+the closed form of :meth:`rbh.material_laws.FractionalZener.shear_modulus`),
+so the two agree to round-off (tests/test_fd_direct.py, 1e-12).
+:func:`moduli_mu` reports arguments outside the fast formulas (|y| < 1/2,
+where 1 - tanh(y) / y needs its series, or Re mu^2 <= 0), and the caller
+then takes the numpy path.  Signatures are
 explicit (compiled or loaded from numba's cache at import);
 ``error_model="numpy"``.
 """
@@ -68,11 +74,10 @@ def _div(x, y):
         _c16,  # out: G* / K* (bushing) or the pad's k* (shear pad)
         _c16,  # out: mu^2 (bushing)
         _c16,  # out: y = mu L / 2 (bushing)
-        _c16,  # out: -2 y (bushing)
     ),
     **_OPTS,
 )
-def moduli_mu(r, law, elastic, nu_or_k, geometry, geo, G_out, GK_out, mu2_out, y_out, m2y_out):
+def moduli_mu(r, law, elastic, nu_or_k, geometry, geo, G_out, GK_out, mu2_out, y_out):
     """E*, G*, G*/K* (or the shear pad's k*), mu^2 and y per point; False when an argument leaves the fast formulas.
 
     One loop per case (elastic constant, geometry), the case tested outside the loop: half the time of one
@@ -126,7 +131,6 @@ def moduli_mu(r, law, elastic, nu_or_k, geometry, geo, G_out, GK_out, mu2_out, y
         yr, yi = sr * (L / 2), si * (L / 2)
         ok &= (ar > 0) & (yr * yr + yi * yi >= 0.25)
         y_out[k] = complex(yr, yi)
-        m2y_out[k] = complex(-2.0 * yr, -2.0 * yi)
     return ok
 
 
@@ -139,7 +143,6 @@ def moduli_mu(r, law, elastic, nu_or_k, geometry, geo, G_out, GK_out, mu2_out, y
         _c16,  # G*/K* (bushing) or k* (shear pad)
         _c16,  # mu^2
         _c16,  # y
-        _c16,  # e = exp(-2 y)
         _c16,  # out: the layer's value k* per point
         _c16,  # kappa of D00, D01, D10, D11
         _c16,  # gamma (times i omega)
@@ -150,10 +153,13 @@ def moduli_mu(r, law, elastic, nu_or_k, geometry, geo, G_out, GK_out, mu2_out, y
     ),
     **_OPTS,
 )
-def layer_pair(w, geometry, geo, G, GK, mu2, y, e, z, kappa, gamma, mu, sign, wanted, out):
+def layer_pair(w, geometry, geo, G, GK, mu2, y, z, kappa, gamma, mu, sign, wanted, out):
     """The layer's stiffness and the asked entries of D(omega)^-1 of one direction, per point.
 
-    A zero determinant is marked in the loop and mended afterwards (inf), not branched on per entry.
+    The bushing's end factor 1 - tanh(y) / y by the addition theorem of
+    :func:`rbh.support.bushing._end_factor_of_mu2` (tanh y from exp(-2 Re y) and tan(Im y): two real
+    functions in the loop, no complex exponential).  A zero determinant is marked in the loop and mended
+    afterwards (inf), not branched on per entry.
     """
     n = w.size
     if geometry == SHEAR_PAD:
@@ -161,9 +167,14 @@ def layer_pair(w, geometry, geo, G, GK, mu2, y, e, z, kappa, gamma, mu, sign, wa
     else:
         R, t, L = geo[0], geo[1], geo[2]
         for k in range(n):
-            ek, yk = e[k], y[k]
-            # 1 - (1 - e) / ((1 + e) y)
-            ends = 1 - _div(1 - ek, (1 + ek) * yk)
+            yk = y[k]
+            p, q = yk.real, yk.imag
+            ek = math.exp(-2.0 * p)
+            T = (1.0 - ek) / (1.0 + ek)  # tanh p (|y| >= 1/2 and Re y >= |Im y|: e <= 0.5, no cancellation)
+            tq = math.tan(q)
+            u = T * tq
+            # 1 - (T + i tq) / ((1 + i u) y)
+            ends = 1 - _div(complex(T, tq), complex(p - u * q, q + u * p))
             z[k] = ((_div((GK[k] * (-2 / 3) + 1) * ends, mu2[k]) * (12 / t**3) + 3 / t) * G[k]) * (math.pi * R * L)
     zero = np.empty(n, dtype=np.bool_)
     singular = False

@@ -16,6 +16,15 @@ output, another kind, a transmissibility) solves without evaluating the law;
 longer grids are evaluated in blocks of :data:`BLOCK` frequencies, so that
 memory stays bounded and the temporaries stay in cache.
 
+Two free nodes (the paper's model) take a planned solve
+(:func:`_pair_plan`, :func:`_pair_direct`): the constant links' stiffness
+and damping are summed once per system as Python numbers per entry of D,
+so that over the frequencies only the frequency-dependent links are
+evaluated and each entry is made in a few passes (kappa + i omega gamma -
+omega^2 mu written into its real and imaginary parts, the link values
+added), then the asked entries n / det; a kept grid keeps those link values
+per block, and a repeated call solves from the same arrays (the same bits).
+
 Only the work the asked DOFs need is done: each coefficient is evaluated
 once per frequency, its diagonal only
 (:meth:`~rbh.system.Coefficient2x2.diagonal_values`: an isotropic layer's
@@ -440,7 +449,7 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
     """The direct solve by the compiled law kernel (:mod:`rbh.analysis._numba_laws`), or None where it does
     not apply: two free nodes, constant diagonal links but one, a shear pad or thin-layer bushing of a
     fractional Zener material without damping coefficient."""
-    from ..material_laws import FractionalZener
+    from ..material_laws import FractionalZener, _fractional_power
 
     law_link, constants = None, []
     for link in system.links:
@@ -494,34 +503,27 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
         kg, ms = np.array([kappa, gamma]), np.array([mu, sign])  # rows of C arrays: contiguous, as the kernel wants
         consts = (kg[0], kg[1], ms[0], ms[1], np.array(wanted, dtype=np.int64))
         plans.append((consts, [(r, col, column[e]) for r, col, e in pairs]))
-    # r = (omega tau)^alpha by numpy's vectorised log and exp (as FractionalZener._modulus), the rest compiled
+    # r = (omega tau)^alpha by numpy's vectorised square roots, or log and exp (as
+    # FractionalZener.shear_modulus), the rest compiled
     r = np.abs(w)
     r *= m.tau * 10.0 ** m.log10_shift()
-    if m.alpha != 1:
-        if nf and r.min() > 0:
-            np.log(r, out=r)
-        else:
-            with np.errstate(divide="ignore"):  # ln 0 = -inf gives r = 0 at rest
-                np.log(r, out=r)
-        r *= m.alpha
-        np.exp(r, out=r)
+    r = _fractional_power(r, m.alpha)
     law = np.array([m.E_0, m.E_inf, math.cos(0.5 * math.pi * m.alpha), math.sin(0.5 * math.pi * m.alpha)])
     elastic, nu_or_k = (0, float(m.nu)) if m.nu is not None else (1, float(m.bulk_modulus))
     nb = min(nf, COMPILED_BLOCK)
-    G, GK, mu2, y, m2y = np.empty((5, nb), dtype=complex)  # contiguous rows
+    G, GK, mu2, y = np.empty((4, nb), dtype=complex)  # contiguous rows
     keep = CACHE_POINTS[0] <= nf <= CACHE_POINTS[1] and bool(plans)
     z = np.empty(nf if keep else nb, dtype=complex)  # the layer's k*: kept with the grid's entries
     direct_out = nb == nf and len(plans) == 1 and X.shape[1:] == (1, 1)  # one pair: written straight into X
     outs = [X.reshape(nf, 1) if direct_out else np.empty((nb, plan[0][4].size), dtype=complex) for plan in plans]
     for a in range(0, nf, nb):
         n = min(nb, nf - a)
-        if not kernel.moduli_mu(r[a : a + n], law, elastic, nu_or_k, geometry, geo, G, GK, mu2, y, m2y):
+        if not kernel.moduli_mu(r[a : a + n], law, elastic, nu_or_k, geometry, geo, G, GK, mu2, y):
             return None  # an argument outside the compiled formulas: the numpy path
-        e = np.exp(m2y[:n]) if geometry == 1 else m2y[:n]
         for ((kappa, gamma, mu, sign, wanted), pairs), out in zip(plans, outs):
             zs = z[a : a + n] if keep else z[:n]
             kernel.layer_pair(
-                w[a : a + n], geometry, geo, G[:n], GK[:n], mu2[:n], y[:n], e, zs, kappa, gamma, mu, sign, wanted, out
+                w[a : a + n], geometry, geo, G[:n], GK[:n], mu2[:n], y[:n], zs, kappa, gamma, mu, sign, wanted, out
             )
             if not direct_out:
                 for rr, col, j in pairs:
