@@ -613,10 +613,12 @@ class _PairPlan:
     entries), so that every link's value enters with a plus sign and no array is negated.
     """
 
-    __slots__ = ("varying", "specs")
+    __slots__ = ("varying", "specs", "pos", "values")
 
-    def __init__(self, varying, specs):
-        self.varying, self.specs = varying, specs
+    def __init__(self, varying, specs, pos, values):
+        self.varying, self.specs, self.pos = varying, specs, pos
+        # per link (link, node a, node b, its index in varying or None): the kept grid's values, made on use
+        self.values = values
 
 
 #: the entries e = 2 row + column of a direction's D that a link between free-node positions (p, q) enters
@@ -637,17 +639,20 @@ def _pair_plan(system: System, pos):
         return plan
     kx, ky, cx, cy = [0j] * 4, [0j] * 4, [0j] * 4, [0j] * 4
     terms = [[], [], [], []]  # the same in x and y: a link's values enter both directions' entries alike
-    varying = []
+    varying, values = [], []
     get = pos.get
     for link in system.links:
-        touched = _TOUCHED[get(link.a), get(link.b)]
+        a, b = get(link.a), get(link.b)
+        touched = _TOUCHED[a, b]
         k, c = link.stiffness._constant, link.damping._constant
         if k is None or c is None:
             j = len(varying)
             varying.append(link)
+            values.append((link, a, b, j))
             for e in touched:
                 terms[e].append(j)
             continue
+        values.append((link, a, b, None))
         (k00, k01), (k10, k11) = link.stiffness.constant_list[0]
         (c00, c01), (c10, c11) = link.damping.constant_list[0]
         if k01 or k10 or c01 or c10:
@@ -669,6 +674,8 @@ def _pair_plan(system: System, pos):
                 tuple(zip(kx, cx, mu, t)),
                 tuple(zip(ky, cy, mu, t)),
             ),
+            pos,
+            values,
         )
     cache["frf-pair-plan"] = plan
     return plan
@@ -815,8 +822,5 @@ def _pair_direct(system: System, plan: _PairPlan, omega: np.ndarray, in_idx, out
         if single:
             X = h.reshape(nf, 1, 1)
     if keep and made:
-        pos = _xy_nodes(system)
-        index = {id(lk): j for j, lk in enumerate(plan.varying)}
-        values = [(lk, pos.get(lk.a), pos.get(lk.b), index.get(id(lk))) for lk in system.links]
-        system.cache["frf-direction-entries"] = (key, _LateEntries(system, w_all, pos, values, parts))
+        system.cache["frf-direction-entries"] = (key, _LateEntries(system, w_all, plan.pos, plan.values, parts))
     return X
