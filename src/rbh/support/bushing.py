@@ -175,8 +175,9 @@ def end_factor(G, bulk_compliance, inner_radius, thickness, length) -> np.ndarra
     )
 
 
-def _end_factor_of_mu2(mu2, length):
-    """1 - tanh(y) / y for y = mu L / 2 from mu^2 (complex, C-contiguous), or None outside the fast formulas.
+def _tanh_times_y(mu2, length):
+    """(n, d) with tanh(y) / y = n / d for y = mu L / 2 from mu^2 (complex, C-contiguous), or None outside the
+    fast formulas.
 
     The fast formulas hold where Re mu^2 > 1e-150 (the square root in real arithmetic: Re y = sqrt((|mu^2| +
     Re mu^2) L^2 / 8), Im y = Im mu^2 L^2 / (8 Re y), no cancellation), |mu^2|^2 is finite and |y| >= 1/2
@@ -186,7 +187,7 @@ def _end_factor_of_mu2(mu2, length):
         tanh(p + i q) = (tanh p + i tan q) / (1 + i tanh p tan q),   tanh p = (1 - e) / (1 + e), e = exp(-2 p)
 
     (e <= exp(-1 / sqrt 2): no cancellation): an exponential and a tangent of real arrays, ~2/3 of the cost of
-    the complex exponential exp(-2 y), and 1 - tanh(y) / y as one complex division.
+    the complex exponential exp(-2 y); n = tanh p + i tan q and d = (1 + i tanh p tan q) y.
     """
     A, B = mu2.real, mu2.imag
     if not (A.size and A.min() > 1e-150 and np.abs(mu2.view(np.float64)).max() < 1e150):
@@ -218,9 +219,18 @@ def _end_factor_of_mu2(mu2, length):
     out = np.empty(p.shape, dtype=complex)
     out.real = T
     out.imag = tq
-    out /= den
-    np.subtract(1.0, out, out=out)
-    return out
+    return out, den
+
+
+def _end_factor_of_mu2(mu2, length):
+    """1 - tanh(y) / y for y = mu L / 2 from mu^2 (complex, C-contiguous), or None outside the fast formulas
+    (:func:`_tanh_times_y`)."""
+    found = _tanh_times_y(mu2, length)
+    if found is None:
+        return None
+    num, den = found
+    num /= den
+    return np.subtract(1.0, num, out=num)
 
 
 def thin_layer_bush_stiffness(
@@ -238,23 +248,29 @@ def thin_layer_bush_stiffness(
     mu2 = G * (Kc * (12 / t**2))  # 1/R^2 + 12 G / (K t^2)
     mu2 += 1 / R**2
     if infinite:
-        ends = 1.0
+        ends = np.reciprocal(mu2)  # no end loss: ends / mu^2 = 1 / mu^2
     else:
-        # Re mu^2 >= 1/R^2 > 0 whenever Re(G/K) >= 0: the end factor from mu^2 in real arithmetic
-        # (_end_factor_of_mu2); elsewhere mu once (end_factor would take the square root again) and _ends
-        ends = _end_factor_of_mu2(mu2, float(length)) if mu2.ndim == 1 and np.ndim(length) == 0 else None
-        if ends is None:
+        # Re mu^2 >= 1/R^2 > 0 whenever Re(G/K) >= 0: tanh(y) / y = n / d from mu^2 in real arithmetic
+        # (_tanh_times_y), and ends / mu^2 = (d - n) / (d mu^2): one complex division; elsewhere mu once
+        # (end_factor would take the square root again) and _ends
+        found = _tanh_times_y(mu2, float(length)) if mu2.ndim == 1 and np.ndim(length) == 0 else None
+        if found is None:
             y = _sqrt_right(mu2)
             y *= length / 2
             ends = _ends(y)
+            ends /= mu2
+        else:
+            num, den = found
+            np.subtract(den, num, out=num)
+            den *= mu2
+            ends = np.divide(num, den, out=num)
     # k = pi R L G [(12 / t^3)(1 - 2 G / (3 K)) ends / mu^2 + 3 / t], the constants folded: one array, each
     # pass a sweep; 1 - 2 G / (3 K) = 1 + t^2 / (18 R^2) - (t^2 / 18) mu^2 (G / K not kept: the same absolute
     # round-off, ~1 ulp of 1 + t^2 / (18 R^2))
     c1, c3 = np.pi * R * length * 12 / t**3, np.pi * R * length * 3 / t
     k = np.multiply(mu2, -c1 * t**2 / 18)
     k += c1 * (1 + t**2 / (18 * R**2))
-    k *= ends
-    k /= mu2
+    k *= ends  # ends / mu^2
     k += c3
     k *= G
     return k
