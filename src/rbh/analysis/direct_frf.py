@@ -542,8 +542,8 @@ class _LateEntries:
     the layer's values kept, the constant links' values (``None`` in ``values``) made on first use.
 
     ``values`` holds per link (link, node a, node b, zs): zs the values (z_x, z_y), None for a constant link,
-    or the link's index in the kept blocks ``parts`` [(start, stop, [(z_x, z_y) per link])], joined on first
-    use.
+    or the link's index in the kept blocks ``parts`` [(start, stop, [(z_x, z_y) per link], {direction: D's
+    entries})], joined on first use.
     """
 
     __slots__ = ("_system", "_omega", "_pos", "_values", "_entries", "parts")
@@ -732,24 +732,32 @@ def _pair_entry(spec, w, w2, zs, axis):
     return out
 
 
-def _pair_block(plan, w, zs, axes, X, a, single):
+def _pair_block(plan, w, zs, axes, X, a, single, memo=None):
     """The asked entries of D^-1 over one block of frequencies ``w`` (X rows a:a + w.size), per direction.
 
     h = n / det with n = d11, d00, -d01, -d10 and det = d00 d11 - d01 d10, one division per asked entry (the
     same formula whatever else is asked, so that an entry has the same bits alone or with others; one pass
     fewer than a reciprocal and a product for the usual single pair); inf where det = 0 (an undamped
     resonance on the grid), never NaN.
-    Returns the one entry itself when ``single`` (X is then not written).
+    Returns the one entry itself when ``single`` (X is then not written).  ``memo`` (a kept grid's dict for
+    this block) keeps each direction's entries of D once made, so that the same grid again does only the
+    determinant and the divisions, from the same arrays (the same bits).
     """
-    w2 = w * w
+    w2 = None
     for axis, pairs in axes:
-        specs = plan.specs[axis]
         wanted = {e for _, _, e in pairs}
-        d = [None] * 4
-        d[0] = _pair_entry(specs[0], w, w2, zs, axis)
-        d[3] = _pair_entry(specs[3], w, w2, zs, axis)
-        d[1] = _pair_entry(specs[1], w, w2, zs, axis)
-        d[2] = d[1] if specs[2] == specs[1] else _pair_entry(specs[2], w, w2, zs, axis)
+        d = None if memo is None else memo.get(axis)
+        if d is None:
+            if w2 is None:
+                w2 = w * w
+            specs = plan.specs[axis]
+            d = [None] * 4
+            d[0] = _pair_entry(specs[0], w, w2, zs, axis)
+            d[3] = _pair_entry(specs[3], w, w2, zs, axis)
+            d[1] = _pair_entry(specs[1], w, w2, zs, axis)
+            d[2] = d[1] if specs[2] == specs[1] else _pair_entry(specs[2], w, w2, zs, axis)
+            if memo is not None:
+                memo[axis] = d  # only read from here on
         det = d[0] * d[3]
         det -= d[1] * d[2]
         zero = None if det.all() else det == 0  # (all: cheaper than a count or a comparison)
@@ -809,16 +817,17 @@ def _pair_direct(system: System, plan: _PairPlan, omega: np.ndarray, in_idx, out
     made = parts is None
     if made:
         parts = []
-    blocks = parts if not made else ((a, min(nf, a + BLOCK), None) for a in range(0, nf, BLOCK))
-    for a, b, zs in blocks:
+    blocks = parts if not made else ((a, min(nf, a + BLOCK), None, None) for a in range(0, nf, BLOCK))
+    for a, b, zs, memo in blocks:
         w = w_all if b - a == nf else w_all[a:b]
         if zs is None:
             zs = _pair_values(plan.varying, w)
             if zs is None:
                 return None
             if keep:
-                parts.append((a, b, zs))
-        h = _pair_block(plan, w, zs, axes, X, a, single)
+                memo = {}
+                parts.append((a, b, zs, memo))
+        h = _pair_block(plan, w, zs, axes, X, a, single, memo)
         if single:
             X = h.reshape(nf, 1, 1)
     if keep and made:
