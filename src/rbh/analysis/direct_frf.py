@@ -58,6 +58,9 @@ BLOCK = 16_384
 #: (a one-pair FRF of the paper model counts 8 per point; the law and the solve are several times that).
 COMPILED_WORK = 8
 
+#: Grids up to this many points keep D's entries with their link values (:func:`_pair_block`).
+MEMO_POINTS = 16_384
+
 #: Frequencies per block of the compiled law kernels (their scratch arrays stay in cache).
 COMPILED_BLOCK = 4096
 
@@ -825,7 +828,9 @@ def _pair_direct(system: System, plan: _PairPlan, omega: np.ndarray, in_idx, out
             if zs is None:
                 return None
             if keep:
-                memo = {}
+                # D's entries kept too where the grid is one block (a long grid would hold three more arrays per
+                # block of fresh memory: its first call pays the page faults, measured ~10 % at 200 000 points)
+                memo = {} if nf <= MEMO_POINTS else None
                 parts.append((a, b, zs, memo))
         h = _pair_block(plan, w, zs, axes, X, a, single, memo)
         if single:
