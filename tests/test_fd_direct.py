@@ -468,3 +468,21 @@ def test_the_two_node_solve_repeats_its_bits_on_a_kept_grid_alone_or_with_other_
     assert np.array_equal(both[:, :1, 1:], H)
     assert not np.any(both[:, 0, 0]) and not np.any(both[:, 1, 1])  # x and y decoupled
     assert _pointwise(both, _dense(system, w, ["x_i", "y_i"], ["y_o", "x_o", "y_i"])) < RTOL
+
+
+def test_a_cross_pair_sees_an_x_y_coupling_that_starts_in_a_later_block(monkeypatch):
+    monkeypatch.setattr(direct_frf, "BLOCK", 500)
+    f_t = np.array([0.0, 300.0, 310.0, 400.0])  # off-diagonal terms only from 300 Hz on
+    values = np.zeros((4, 2, 2), dtype=complex)
+    values[:, 0, 0] = values[:, 1, 1] = 6e7 * (1 + 0.1j)
+    values[2:, 0, 1] = values[2:, 1, 0] = 1e7
+    links = [
+        Link("bearing", "i", "o", Coefficient2x2.diagonal(1.0833e8), Coefficient2x2.diagonal(4926.0)),
+        Link("support", "o", None, Coefficient2x2.table(f_t, values)),
+    ]
+    system = System({"i": 140.0, "o": 115.0}, links)
+    w = 2 * np.pi * np.linspace(0.0, 400.0, 1501)
+    H = receptance(system, w, "x_i", "y_o")
+    ref = _dense(system, w, ["x_i"], ["y_o"])
+    assert np.any(ref[w > 2 * np.pi * 310]) and not np.any(ref[w < 2 * np.pi * 300])
+    assert np.max(np.abs(H - ref)) <= RTOL * np.max(np.abs(ref))

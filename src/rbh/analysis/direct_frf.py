@@ -812,8 +812,10 @@ def _pair_direct(system: System, plan: _PairPlan, omega: np.ndarray, in_idx, out
     if not axes or nf == 0:
         # nothing of D is needed (an output that no input moves); the values are still evaluated, so that a
         # coupling of x and y is found as on any other call
-        if parts is None and _pair_values(plan.varying, w_all[:BLOCK]) is None:
-            return None
+        if parts is None:
+            for a in range(0, nf, BLOCK):
+                if _pair_values(plan.varying, w_all[a : a + BLOCK]) is None:
+                    return None
         return np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
     single = len(axes) == 1 and len(axes[0][1]) == 1 and len(in_idx) == len(out_idx) == 1 and nf <= BLOCK
     X = None if single else np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
