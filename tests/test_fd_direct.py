@@ -199,8 +199,9 @@ def test_a_pair_in_one_direction_assembles_that_direction_only(monkeypatch):
     receptance(system, OMEGA[:2000], "y_i", "y_o")
     assert calls == [2000]
     kept = system.cache["frf-direction-entries"][1]
-    # the two-node solve made D's y entries from the layer's values alone: no per-direction entries at all
+    # the two-node solve made (and keeps) D's y entries only, from the layer's values: no _Entries at all
     assert kept._entries is None
+    assert [sorted(memo) for _, _, _, memo in kept.parts] == [[1]]
     # the transmissibility in x then assembles x from the kept link values (the law is not evaluated again)
     f = OMEGA[:2000] / (2 * np.pi)
     T = rbh.frf(system, "x_i", "x", f, kind="transmissibility").H[:, 0, 0]
