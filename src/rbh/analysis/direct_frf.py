@@ -454,34 +454,25 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
     fractional Zener material without damping coefficient."""
     from ..material_laws import FractionalZener, _fractional_power
 
-    law_link, constants = None, []
-    for link in system.links:
-        if link.is_constant:
-            constants.append(link)
-            continue
-        spec = getattr(link.stiffness._function, "law_kernel", None)
-        if law_link is not None or spec is None:
-            return None  # the usual refusal first: a table, a sum, a second frequency-dependent link
-        if not link.damping.is_constant or any(v for row in link.damping.constant.tolist() for v in row):
-            return None
-        spec = spec()
-        if spec is None:
-            return None
-        geometry, geo, m = spec
-        if type(m) is not FractionalZener:
-            return None
-        law_link = (link, geometry, np.array(geo, dtype=float), m)
-    if law_link is None:
+    # the constant links' parts of D from the two-node plan (Python numbers, made once per system)
+    plan = _pair_plan(system, pos)
+    if plan is None or len(plan.varying) != 1:
+        return None  # the usual refusal first: x and y coupled, no or a second frequency-dependent link
+    link = plan.varying[0]
+    spec = getattr(link.stiffness._function, "law_kernel", None)
+    if spec is None or link.damping._constant is None:
+        return None  # a table, a sum, a frequency-dependent damping
+    if any(v for row in link.damping.constant_list[0] for v in row):
         return None
-    for i, lk in enumerate(constants):
-        k, c = lk.stiffness.constant, lk.damping.constant
-        if k[0, 1] != 0 or k[1, 0] != 0 or c[0, 1] != 0 or c[1, 0] != 0:
-            return None
-        constants[i] = (lk, k, c)
-    link, geometry, geo, m = law_link
+    spec = spec()
+    if spec is None:
+        return None
+    geometry, geo, m = spec
+    if type(m) is not FractionalZener:
+        return None
+    geo = np.array(geo, dtype=float)
     nf = omega.size
     w = np.ascontiguousarray(omega, dtype=float)
-    keys = ((0, 0), (0, 1), (1, 0), (1, 1))
     X = np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
     plans = []
     for axis in (0, 1):
@@ -489,18 +480,16 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
         rows = [r for r, j in enumerate(out_idx) if j % 2 == axis]
         if not cols or not rows:
             continue
-        # the entries' constant parts on Python numbers (a handful of values: array calls would cost more)
-        kappa, gamma, mu, sign = [0j] * 4, [0j] * 4, [0.0] * 4, [0.0] * 4
-        for lk, k, c in constants:
-            kz, cz = complex(k[axis, axis]), complex(c[axis, axis])
-            for e, sg in _touched(pos.get(lk.a), pos.get(lk.b), keys):
-                kappa[e] += sg * kz
-                gamma[e] += sg * cz
-        for e, sg in _touched(pos.get(link.a), pos.get(link.b), keys):
-            sign[e] += sg
-        for node, p in pos.items():
-            mu[keys.index((p, p))] = system.masses[node]
-        pairs = [(r, col, keys.index((out_idx[r] // 2, in_idx[col] // 2))) for r in rows for col in cols]
+        # D's entries: the plan keeps the off-diagonal ones negated (e = 1, 2); the layer enters where its
+        # index is among an entry's terms
+        kappa, gamma, mu, sign = [], [], [], []
+        for e, (k, c, m_e, terms) in enumerate(plan.specs[axis]):
+            sg = 1.0 if e in (0, 3) else -1.0
+            kappa.append(sg * k)
+            gamma.append(sg * c)
+            mu.append(m_e)
+            sign.append(sg * len(terms))
+        pairs = [(r, col, _KEYS.index((out_idx[r] // 2, in_idx[col] // 2))) for r in rows for col in cols]
         wanted = sorted({e for _, _, e in pairs})
         column = {e: j for j, e in enumerate(wanted)}
         kg, ms = np.array([kappa, gamma]), np.array([mu, sign])  # rows of C arrays: contiguous, as the kernel wants
@@ -593,13 +582,6 @@ def _joined(blocks):
 
     zx = join([zs[0] for zs in blocks])
     return zx, (zx if all(zs[1] is zs[0] for zs in blocks) else join([zs[1] for zs in blocks]))
-
-
-def _touched(a, b, keys):
-    """(entry, sign) of D that a link between nodes a and b (None: the foundation) enters."""
-    for p, q, sg in ((a, a, 1.0), (b, b, 1.0), (a, b, -1.0), (b, a, -1.0)):
-        if p is not None and q is not None:
-            yield keys.index((p, q)), sg
 
 
 # --------------------------------------------------------------------------- two free nodes: the planned solve
