@@ -192,12 +192,21 @@ def test_one_pair_on_a_new_system_equals_the_dense_solve(name):
 def test_a_pair_in_one_direction_assembles_that_direction_only(monkeypatch):
     monkeypatch.setenv("RBH_COMPILED", "0")  # the numpy path's entries (the compiled kernel assembles none)
     system = SYSTEMS["Zener bushing"]()
+    layer = system.link("support").stiffness._function.layer
+    calls = []
+    law = type(layer).diagonal_stiffness
+    monkeypatch.setattr(type(layer), "diagonal_stiffness", lambda self, w: calls.append(w.size) or law(self, w))
     receptance(system, OMEGA[:2000], "y_i", "y_o")
-    ent = system.cache["frf-direction-entries"][1]
-    assert ent._done[0] is None and ent._done[1] is not None
+    assert calls == [2000]
+    kept = system.cache["frf-direction-entries"][1]
+    # the two-node solve made (and keeps) D's y entries only, from the layer's values: no _Entries at all
+    assert kept._entries is None
+    assert [sorted(memo) for _, _, _, memo in kept.parts] == [[1]]
     # the transmissibility in x then assembles x from the kept link values (the law is not evaluated again)
     f = OMEGA[:2000] / (2 * np.pi)
     T = rbh.frf(system, "x_i", "x", f, kind="transmissibility").H[:, 0, 0]
+    assert calls == [2000]
+    ent = kept._entries
     assert ent._done[0] is not None
     w = OMEGA[:2000]
     Hoo = _dense(system, w, ["x_i"], ["x_o"])[:, 0, 0]
@@ -338,16 +347,143 @@ def test_the_compiled_kernel_keeps_the_grid_s_link_values_and_repeats_its_bits(m
     assert _rel(T, ks * Hoo) < 1e-10
 
 
+def _material(name):
+    if name == "nu-zener":
+        from rbh.material_laws import FractionalZener
+
+        return FractionalZener(40e6, 2e9, 1e-9, 0.3, nu=0.49)
+    m = rbh.materials.load_material(name)
+    return m.at_temperature(313.15) if name == "pu-shore-90a-typical" else m
+
+
 @pytest.mark.parametrize(
     "name", ["pu-shore-90a-typical", "pu-shore-90a-dma-typical", "pu-shore-70a-typical", "pu-paper", "nu-zener"]
 )
 def test_shear_modulus_alone_equals_moduli_g_times_the_scale(name):
-    if name == "nu-zener":
-        from rbh.material_laws import FractionalZener
+    from rbh.material_laws import FractionalZener
 
-        m = FractionalZener(40e6, 2e9, 1e-9, 0.3, nu=0.49)
-    else:
-        m = rbh.materials.load_material(name)
+    m = _material(name)
+    # the fractional Zener law's own closed form (no cancellation) against E* - E_inf + ... and 3 K E / (9 K - E),
+    # which lose up to ~6 bits at low frequency (E_inf / E_0 ~ 60): the closed form is checked against mpmath
+    # below; the others are the same formula with the scale folded in
+    tol = 2e-13 if isinstance(m, FractionalZener) else 1e-15
     for scale in (1.0, 5408e-6 / 0.002):
         ref = _quiet(m.moduli, OMEGA).G * scale
-        assert _rel(_quiet(m.shear_modulus, OMEGA, scale), ref) < 1e-15
+        assert _rel(_quiet(m.shear_modulus, OMEGA, scale), ref) < tol
+
+
+def _mp_shear_modulus(m, omega):
+    """G* of a fractional Zener material at 40 digits: E* = E_inf - (E_inf - E_0) / (1 + (i omega tau a_T)^alpha)."""
+    mpmath = pytest.importorskip("mpmath")
+    with mpmath.workdps(40):
+        tau = mpmath.mpf(m.tau) * mpmath.mpf(10) ** mpmath.mpf(m.log10_shift())
+        out = []
+        for w in omega:
+            x = (1j * mpmath.mpf(float(w)) * tau) ** mpmath.mpf(m.alpha) if w else mpmath.mpc(0)
+            E = m.E_inf - (mpmath.mpf(m.E_inf) - m.E_0) / (1 + x)
+            if m.nu is not None:
+                G = E / (2 * (1 + mpmath.mpf(m.nu)))
+            else:
+                K = mpmath.mpf(m.bulk_modulus)
+                G = 3 * K * E / (9 * K - E)
+            out.append(complex(G))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", ["pu-shore-90a-typical", "pu-shore-70a-typical", "nu-zener"])
+def test_the_fractional_zener_shear_modulus_equals_mpmath_from_rest_to_the_glassy_plateau(name):
+    m = _material(name)
+    w = 2 * np.pi * np.concatenate([[0.0], np.geomspace(1e-6, 1e14, 300)])
+    ref = _mp_shear_modulus(m, w)
+    got = m.shear_modulus(w)
+    assert got[0].imag == 0 and got[0].real == pytest.approx(ref[0].real, rel=1e-15)
+    # a few ulp, real and imaginary parts each (r = (omega tau)^alpha by numpy's exp and log adds ~1 ulp)
+    assert np.max(np.abs(got.real - ref.real) / np.abs(ref.real)) < 2e-15
+    assert np.max(np.abs(got.imag - ref.imag)[1:] / np.abs(ref.imag)[1:]) < 4e-15
+
+
+def test_the_fractional_zener_shear_modulus_beyond_r_squared_s_range_equals_mpmath():
+    from rbh.material_laws import FractionalZener
+
+    m = FractionalZener(40e6, 2e9, 1e-9, 1.0, nu=0.49)  # alpha = 1: r = omega tau reaches 1e291
+    w = np.array([1e300, 1e200, 1e9, 1.0, 0.0])  # r^2 would overflow: the fractions in 1 / r above r = 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        G = m.shear_modulus(w)
+    ref = _mp_shear_modulus(m, w)
+    assert _rel(G, ref) < 2e-15
+    assert np.all(np.isfinite(G)) and G[0] == pytest.approx(2e9 / (2 * 1.49), rel=1e-15)
+
+
+def _mp_end_factor(y):
+    mpmath = pytest.importorskip("mpmath")
+    with mpmath.workdps(40):
+        return np.array([complex(1 - mpmath.tanh(mpmath.mpc(v)) / mpmath.mpc(v)) for v in y])
+
+
+def test_the_end_factor_from_mu_squared_equals_mpmath_and_leaves_other_arguments_to_the_series():
+    from rbh.support.bushing import _end_factor_of_mu2
+
+    L = 0.04
+    # |y| from 1/2 to 2000, arg(mu^2) from 0 to 89.9 deg either way (Im y up to Re y: tan q through its poles)
+    r = np.geomspace(1.001 / L**2, (4000 / L) ** 2, 400)
+    for phase in (0.0, 0.3, -0.9, 1.4, -1.5693):
+        mu2 = r * np.exp(1j * phase)
+        got = _end_factor_of_mu2(mu2, L)
+        y = np.sqrt(mu2) * L / 2
+        ref = _mp_end_factor(y)
+        assert np.max(np.abs(got - ref) / np.abs(ref)) < 1e-13, phase
+        assert _rel(got, _ends(y)) < 1e-13  # and the complex-exponential route
+    assert _end_factor_of_mu2(np.array([0.9 / L**2 + 0j, 4.0 / L**2]), L) is None  # |y| < 1/2: the series
+    assert _end_factor_of_mu2(np.array([-1.0 + 1e6j, 4.0 / L**2]), L) is None  # Re mu^2 <= 0
+    assert _end_factor_of_mu2(np.array([1e160 + 1e160j]), L) is None  # |mu^2|^2 beyond the double range
+    assert _end_factor_of_mu2(np.array([], dtype=complex), L) is None
+
+
+@pytest.mark.parametrize("alpha", [0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0, 0.3, 0.61])
+def test_the_fractional_power_equals_mpmath_and_is_exact_at_rest(alpha):
+    mpmath = pytest.importorskip("mpmath")
+    from rbh.material_laws import _fractional_power
+
+    x = np.concatenate([[0.0, 5e-324, 1e-300], np.geomspace(1e-200, 1e300, 1000)])
+    got = _fractional_power(x.copy(), alpha)
+    with mpmath.workdps(30):
+        ref = np.array([float(mpmath.mpf(float(v)) ** mpmath.mpf(alpha)) for v in x])
+    assert got[0] == 0.0 and np.all(got[1:] > 0)
+    # alpha = j / 8 by square roots: a few ulp; else exp(alpha ln x): ~|alpha ln x| ulp (ln x up to 690)
+    tol = 6e-16 if alpha * 8 == int(alpha * 8) else 1e-13
+    assert np.max(np.abs(got - ref)[1:] / ref[1:]) < tol
+    assert np.array_equal(_fractional_power(np.array([np.inf]), alpha), [np.inf])
+
+
+@pytest.mark.parametrize("name", ["Zener bushing", "DMA-table shear pad", "tabulated K(f), k_x != k_y"])
+def test_the_two_node_solve_repeats_its_bits_on_a_kept_grid_alone_or_with_other_entries(monkeypatch, name):
+    monkeypatch.setenv("RBH_COMPILED", "0")
+    monkeypatch.setattr(direct_frf, "BLOCK", 700)  # a kept grid of several blocks
+    system = SYSTEMS[name]()
+    w = OMEGA[:2001]
+    H = _quiet(receptance, System(system.masses, system.links), w, "y_i", "y_o")
+    assert np.array_equal(_quiet(receptance, system, w, "y_i", "y_o"), H)  # law evaluated
+    assert np.array_equal(_quiet(receptance, system, w, "y_i", "y_o"), H)  # the kept values
+    both = _quiet(receptance, system, w, ["x_i", "y_i"], ["y_o", "x_o", "y_i"])
+    assert np.array_equal(both[:, :1, 1:], H)
+    assert not np.any(both[:, 0, 0]) and not np.any(both[:, 1, 1])  # x and y decoupled
+    assert _pointwise(both, _dense(system, w, ["x_i", "y_i"], ["y_o", "x_o", "y_i"])) < RTOL
+
+
+def test_a_cross_pair_sees_an_x_y_coupling_that_starts_in_a_later_block(monkeypatch):
+    monkeypatch.setattr(direct_frf, "BLOCK", 500)
+    f_t = np.array([0.0, 300.0, 310.0, 400.0])  # off-diagonal terms only from 300 Hz on
+    values = np.zeros((4, 2, 2), dtype=complex)
+    values[:, 0, 0] = values[:, 1, 1] = 6e7 * (1 + 0.1j)
+    values[2:, 0, 1] = values[2:, 1, 0] = 1e7
+    links = [
+        Link("bearing", "i", "o", Coefficient2x2.diagonal(1.0833e8), Coefficient2x2.diagonal(4926.0)),
+        Link("support", "o", None, Coefficient2x2.table(f_t, values)),
+    ]
+    system = System({"i": 140.0, "o": 115.0}, links)
+    w = 2 * np.pi * np.linspace(0.0, 400.0, 1501)
+    H = receptance(system, w, "x_i", "y_o")
+    ref = _dense(system, w, ["x_i"], ["y_o"])
+    assert np.any(ref[w > 2 * np.pi * 310]) and not np.any(ref[w < 2 * np.pi * 300])
+    assert np.max(np.abs(H - ref)) <= RTOL * np.max(np.abs(ref))

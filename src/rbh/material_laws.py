@@ -340,6 +340,42 @@ class FractionalZener(Material):
         out.imag *= scale
         return out
 
+    def shear_modulus(self, omega, scale: float = 1.0) -> np.ndarray:
+        """``scale`` times G*(omega), Pa times ``scale`` (see :meth:`Material.shear_modulus`), in closed form.
+
+        With x = (i omega tau)^alpha = r (c + i s), E* = (E_0 + E_inf x) / (1 + x), and G* (from nu, or from a
+        real bulk modulus K: 3 K E* / (9 K - E*)) is of the same form: G* = A (x + a) / (x + b), with
+        a = E_0 / E_inf and A, b = E_inf / (2 (1 + nu)), 1 or 3 K E_inf / (9 K - E_inf),
+        (9 K - E_0) / (9 K - E_inf) (9 K > E_inf: :meth:`Material._check_bulk_modulus`).  Hence
+
+            Re G* = A (r^2 + (a + b) c r + a b) / D,  Im G* = A (b - a) s r / D,  D = r^2 + 2 b c r + b^2,
+
+        every term positive (no cancellation, unlike E* - E_inf + ... at low frequency): a few real passes
+        instead of E* and a complex division (checked against mpmath in tests/test_fd_direct.py).
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        r = np.abs(omega)
+        r *= self.tau * 10.0 ** self.log10_shift()
+        r = _fractional_power(r, self.alpha)
+        E_0, E_inf = self.E_0, self.E_inf
+        a = E_0 / E_inf
+        if self.nu is not None:
+            A, b = scale * E_inf * (0.5 / (1.0 + self.nu)), 1.0
+        else:
+            K9 = 9.0 * self.bulk_modulus
+            A, b = scale * 3.0 * self.bulk_modulus * E_inf / (K9 - E_inf), (K9 - E_0) / (K9 - E_inf)
+        c, s = math.cos(0.5 * math.pi * self.alpha), math.sin(0.5 * math.pi * self.alpha)
+        if r.size and not r.max() < 1e150:
+            # r^2 would overflow: above r = 1 the same fractions divided by r^2 (in rho = 1 / r)
+            out = np.empty(r.shape, dtype=complex)
+            big = r > 1.0
+            out[~big] = _zener_fraction(r[~big], A, a, b, c, s)
+            rho = np.reciprocal(r[big])
+            D = (b * b * rho + 2.0 * b * c) * rho + 1.0
+            out[big] = A * (((a * b * rho + (a + b) * c) * rho + 1.0) + 1j * ((b - a) * s) * rho) / D
+            return out
+        return _zener_fraction(r, A, a, b, c, s)
+
     def _sup_modulus_ratio(self, storage_only: bool = False) -> float:
         # |E*|^2 / E' = 1 / J' (J* = 1/E*, itself a fractional Zener law whose storage part falls
         # monotonically from 1/E_0 to 1/E_inf); E' rises to E_inf: both suprema are E_inf, not attained
@@ -362,6 +398,58 @@ class FractionalZener(Material):
             "loss_peak_f_hz_at_T_ref": f_peak,
             "loss_peak_eta": eta_peak,
         }
+
+
+#: alpha = j / 8 (0 < j < 8): x^alpha as products of sqrt(x), x^(1/4), x^(1/8)
+_DYADIC = {j / 8: tuple(k for k in (1, 2, 3) if (j >> (3 - k)) & 1) for j in range(1, 8)}
+
+
+def _fractional_power(x: np.ndarray, alpha: float) -> np.ndarray:
+    """x^alpha of x >= 0 (float ndarray, overwritten), 0 <= alpha <= 1.
+
+    For alpha = j / 8 by repeated square roots (x^(1/2), x^(1/4), x^(1/8): each correctly rounded, ~4x
+    cheaper than a logarithm and an exponential, exact at x = 0 and more accurate); else exp(alpha ln x)
+    (ln 0 = -inf gives 0 at rest, as 0**alpha).
+    """
+    if alpha == 1:
+        return x
+    roots = _DYADIC.get(alpha)
+    if roots is None:
+        with np.errstate(divide="ignore"):
+            np.log(x, out=x)
+        x *= alpha
+        np.exp(x, out=x)
+        return x
+    out = None
+    for k in range(1, roots[-1] + 1):
+        np.sqrt(x, out=x)  # x^(1 / 2^k)
+        if k in roots:
+            if out is None:
+                out = x.copy() if k != roots[-1] else x
+            else:
+                out *= x
+    return out
+
+
+def _zener_fraction(r, A, a, b, c, s):
+    """A (x + a) / (x + b) at x = r (c + i s), r >= 0 (r^2 finite) real ndarray (overwritten): complex ndarray.
+
+    Re = A (r^2 + (a + b) c r + a b) / D and Im = A (b - a) s r / D with D = r^2 + 2 b c r + b^2
+    (:meth:`FractionalZener.shear_modulus`).
+    """
+    D = r + 2.0 * b * c
+    D *= r
+    D += b * b
+    np.divide(A, D, out=D)  # A / D
+    N = np.add(r, (a + b) * c)
+    N *= r
+    N += a * b
+    r *= (b - a) * s
+    # the passes on contiguous arrays, one write into each (strided) part of the result
+    out = np.empty(r.shape, dtype=complex)
+    np.multiply(N, D, out=out.real)
+    np.multiply(r, D, out=out.imag)
+    return out
 
 
 @dataclass(frozen=True)
@@ -436,13 +524,22 @@ class TabulatedMaterial(Material):
                 ValidityWarning,
                 stacklevel=3,
             )
-        # linear in log f; np.interp holds the end values outside the table (-inf included)
-        E = np.interp(ln_f, ln_t, ln_E)
+        # linear in log f; np.interp holds the end values outside the table (-inf included): ln E' and eta
+        # as the real and imaginary parts of one complex column (one search of the table for both)
+        out = np.interp(ln_f, ln_t, self._ln_modulus_and_loss)
+        E = out.real
         np.exp(E, out=E)
-        out = np.empty(E.shape, dtype=complex)
-        out.real = E
-        np.multiply(E, np.interp(ln_f, ln_t, self.loss_factor), out=out.imag)
+        out.imag *= E
         return out
+
+    @property
+    def _ln_modulus_and_loss(self) -> np.ndarray:
+        """ln E' + i eta of the table, made once (the material is immutable)."""
+        t = self.__dict__.get("_ln_modulus_and_loss_value")
+        if t is None:
+            t = self._ln_table[1] + 1j * self.loss_factor
+            object.__setattr__(self, "_ln_modulus_and_loss_value", t)  # frozen dataclass: a cache, not a field
+        return t
 
     @property
     def _ln_table(self) -> tuple[np.ndarray, np.ndarray]:
@@ -457,6 +554,7 @@ class TabulatedMaterial(Material):
         # the cache is derived: pickles and saved states stay the same whether or not it was filled
         state = dict(self.__dict__)
         state.pop("_ln_table_value", None)
+        state.pop("_ln_modulus_and_loss_value", None)
         return state
 
     def _sup_modulus_ratio(self, storage_only: bool = False) -> float:

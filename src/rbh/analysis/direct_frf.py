@@ -16,6 +16,15 @@ output, another kind, a transmissibility) solves without evaluating the law;
 longer grids are evaluated in blocks of :data:`BLOCK` frequencies, so that
 memory stays bounded and the temporaries stay in cache.
 
+Two free nodes (the paper's model) take a planned solve
+(:func:`_pair_plan`, :func:`_pair_direct`): the constant links' stiffness
+and damping are summed once per system as Python numbers per entry of D,
+so that over the frequencies only the frequency-dependent links are
+evaluated and each entry is made in a few passes (kappa + i omega gamma -
+omega^2 mu written into its real and imaginary parts, the link values
+added), then the asked entries n / det; a kept grid keeps those link values
+per block, and a repeated call solves from the same arrays (the same bits).
+
 Only the work the asked DOFs need is done: each coefficient is evaluated
 once per frequency, its diagonal only
 (:meth:`~rbh.system.Coefficient2x2.diagonal_values`: an isotropic layer's
@@ -48,6 +57,9 @@ BLOCK = 16_384
 #: Work per frequency of the compiled law + 2x2 solve, in the units of :data:`rbh.analysis.compiled.THRESHOLD`
 #: (a one-pair FRF of the paper model counts 8 per point; the law and the solve are several times that).
 COMPILED_WORK = 8
+
+#: Grids up to this many points keep D's entries with their link values (:func:`_pair_block`).
+MEMO_POINTS = 16_384
 
 #: Frequencies per block of the compiled law kernels (their scratch arrays stay in cache).
 COMPILED_BLOCK = 4096
@@ -380,6 +392,11 @@ def _direct_xy(system: System, omega: np.ndarray, in_idx, out_idx) -> "np.ndarra
             X = _compiled_pair(kernel, system, omega, pos, in_idx, out_idx)
             if X is not None:
                 return X
+        plan = _pair_plan(system, pos)
+        if plan is not None:
+            X = _pair_direct(system, plan, omega, in_idx, out_idx)
+            if X is not None:
+                return X
     X = np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
     if nf > CACHE_POINTS[1]:
         for a in range(0, nf, BLOCK):
@@ -435,36 +452,27 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
     """The direct solve by the compiled law kernel (:mod:`rbh.analysis._numba_laws`), or None where it does
     not apply: two free nodes, constant diagonal links but one, a shear pad or thin-layer bushing of a
     fractional Zener material without damping coefficient."""
-    from ..material_laws import FractionalZener
+    from ..material_laws import FractionalZener, _fractional_power
 
-    law_link, constants = None, []
-    for link in system.links:
-        if link.is_constant:
-            constants.append(link)
-            continue
-        spec = getattr(link.stiffness._function, "law_kernel", None)
-        if law_link is not None or spec is None:
-            return None  # the usual refusal first: a table, a sum, a second frequency-dependent link
-        if not link.damping.is_constant or any(v for row in link.damping.constant.tolist() for v in row):
-            return None
-        spec = spec()
-        if spec is None:
-            return None
-        geometry, geo, m = spec
-        if type(m) is not FractionalZener:
-            return None
-        law_link = (link, geometry, np.array(geo, dtype=float), m)
-    if law_link is None:
+    # the constant links' parts of D from the two-node plan (Python numbers, made once per system)
+    plan = _pair_plan(system, pos)
+    if plan is None or len(plan.varying) != 1:
+        return None  # the usual refusal first: x and y coupled, no or a second frequency-dependent link
+    link = plan.varying[0]
+    spec = getattr(link.stiffness._function, "law_kernel", None)
+    if spec is None or link.damping._constant is None:
+        return None  # a table, a sum, a frequency-dependent damping
+    if any(v for row in link.damping.constant_list[0] for v in row):
         return None
-    for i, lk in enumerate(constants):
-        k, c = lk.stiffness.constant, lk.damping.constant
-        if k[0, 1] != 0 or k[1, 0] != 0 or c[0, 1] != 0 or c[1, 0] != 0:
-            return None
-        constants[i] = (lk, k, c)
-    link, geometry, geo, m = law_link
+    spec = spec()
+    if spec is None:
+        return None
+    geometry, geo, m = spec
+    if type(m) is not FractionalZener:
+        return None
+    geo = np.array(geo, dtype=float)
     nf = omega.size
     w = np.ascontiguousarray(omega, dtype=float)
-    keys = ((0, 0), (0, 1), (1, 0), (1, 1))
     X = np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
     plans = []
     for axis in (0, 1):
@@ -472,51 +480,42 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
         rows = [r for r, j in enumerate(out_idx) if j % 2 == axis]
         if not cols or not rows:
             continue
-        # the entries' constant parts on Python numbers (a handful of values: array calls would cost more)
-        kappa, gamma, mu, sign = [0j] * 4, [0j] * 4, [0.0] * 4, [0.0] * 4
-        for lk, k, c in constants:
-            kz, cz = complex(k[axis, axis]), complex(c[axis, axis])
-            for e, sg in _touched(pos.get(lk.a), pos.get(lk.b), keys):
-                kappa[e] += sg * kz
-                gamma[e] += sg * cz
-        for e, sg in _touched(pos.get(link.a), pos.get(link.b), keys):
-            sign[e] += sg
-        for node, p in pos.items():
-            mu[keys.index((p, p))] = system.masses[node]
-        pairs = [(r, col, keys.index((out_idx[r] // 2, in_idx[col] // 2))) for r in rows for col in cols]
+        # D's entries: the plan keeps the off-diagonal ones negated (e = 1, 2); the layer enters where its
+        # index is among an entry's terms
+        kappa, gamma, mu, sign = [], [], [], []
+        for e, (k, c, m_e, terms) in enumerate(plan.specs[axis]):
+            sg = 1.0 if e in (0, 3) else -1.0
+            kappa.append(sg * k)
+            gamma.append(sg * c)
+            mu.append(m_e)
+            sign.append(sg * len(terms))
+        pairs = [(r, col, _KEYS.index((out_idx[r] // 2, in_idx[col] // 2))) for r in rows for col in cols]
         wanted = sorted({e for _, _, e in pairs})
         column = {e: j for j, e in enumerate(wanted)}
         kg, ms = np.array([kappa, gamma]), np.array([mu, sign])  # rows of C arrays: contiguous, as the kernel wants
         consts = (kg[0], kg[1], ms[0], ms[1], np.array(wanted, dtype=np.int64))
         plans.append((consts, [(r, col, column[e]) for r, col, e in pairs]))
-    # r = (omega tau)^alpha by numpy's vectorised log and exp (as FractionalZener._modulus), the rest compiled
+    # r = (omega tau)^alpha by numpy's vectorised square roots, or log and exp (as
+    # FractionalZener.shear_modulus), the rest compiled
     r = np.abs(w)
     r *= m.tau * 10.0 ** m.log10_shift()
-    if m.alpha != 1:
-        if nf and r.min() > 0:
-            np.log(r, out=r)
-        else:
-            with np.errstate(divide="ignore"):  # ln 0 = -inf gives r = 0 at rest
-                np.log(r, out=r)
-        r *= m.alpha
-        np.exp(r, out=r)
+    r = _fractional_power(r, m.alpha)
     law = np.array([m.E_0, m.E_inf, math.cos(0.5 * math.pi * m.alpha), math.sin(0.5 * math.pi * m.alpha)])
     elastic, nu_or_k = (0, float(m.nu)) if m.nu is not None else (1, float(m.bulk_modulus))
     nb = min(nf, COMPILED_BLOCK)
-    G, GK, mu2, y, m2y = np.empty((5, nb), dtype=complex)  # contiguous rows
+    G, GK, mu2, y = np.empty((4, nb), dtype=complex)  # contiguous rows
     keep = CACHE_POINTS[0] <= nf <= CACHE_POINTS[1] and bool(plans)
     z = np.empty(nf if keep else nb, dtype=complex)  # the layer's k*: kept with the grid's entries
     direct_out = nb == nf and len(plans) == 1 and X.shape[1:] == (1, 1)  # one pair: written straight into X
     outs = [X.reshape(nf, 1) if direct_out else np.empty((nb, plan[0][4].size), dtype=complex) for plan in plans]
     for a in range(0, nf, nb):
         n = min(nb, nf - a)
-        if not kernel.moduli_mu(r[a : a + n], law, elastic, nu_or_k, geometry, geo, G, GK, mu2, y, m2y):
+        if not kernel.moduli_mu(r[a : a + n], law, elastic, nu_or_k, geometry, geo, G, GK, mu2, y):
             return None  # an argument outside the compiled formulas: the numpy path
-        e = np.exp(m2y[:n]) if geometry == 1 else m2y[:n]
         for ((kappa, gamma, mu, sign, wanted), pairs), out in zip(plans, outs):
             zs = z[a : a + n] if keep else z[:n]
             kernel.layer_pair(
-                w[a : a + n], geometry, geo, G[:n], GK[:n], mu2[:n], y[:n], e, zs, kappa, gamma, mu, sign, wanted, out
+                w[a : a + n], geometry, geo, G[:n], GK[:n], mu2[:n], y[:n], zs, kappa, gamma, mu, sign, wanted, out
             )
             if not direct_out:
                 for rr, col, j in pairs:
@@ -531,14 +530,20 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
 
 
 class _LateEntries:
-    """:class:`_Entries` of a grid solved by the compiled kernel: the layer's values kept, the constant links'
-    values (``None`` in ``values``) made on first use."""
+    """:class:`_Entries` of a grid solved by a two-node solve (the compiled kernel or :func:`_pair_direct`):
+    the layer's values kept, the constant links' values (``None`` in ``values``) made on first use.
 
-    __slots__ = ("_system", "_omega", "_pos", "_values", "_entries")
+    ``values`` holds per link (link, node a, node b, zs): zs the values (z_x, z_y), None for a constant link,
+    or the link's index in the kept blocks ``parts`` [(start, stop, [(z_x, z_y) per link], {direction: D's
+    entries})], joined on first use.
+    """
 
-    def __init__(self, system, omega, pos, values):
+    __slots__ = ("_system", "_omega", "_pos", "_values", "_entries", "parts")
+
+    def __init__(self, system, omega, pos, values, parts=None):
         self._system, self._omega, self._pos, self._values = system, omega, pos, values
         self._entries = None
+        self.parts = parts
 
     def _made(self) -> _Entries:
         if self._entries is None:
@@ -548,6 +553,8 @@ class _LateEntries:
                     k, c = lk.stiffness.diagonal_values(w), lk.damping.diagonal_values(w)
                     zx = _z(k[0], c[0], w)
                     zs = (zx, zx if _same(k[0], k[1]) and _same(c[0], c[1]) else _z(k[1], c[1], w))
+                elif isinstance(zs, int):
+                    zs = _joined([p[2][zs] for p in self.parts])
                 values.append((lk, a, b, zs))
             self._entries = _Entries(self._system, w, self._pos, values)
         return self._entries
@@ -565,8 +572,253 @@ class _LateEntries:
         return iter(self._made())
 
 
-def _touched(a, b, keys):
-    """(entry, sign) of D that a link between nodes a and b (None: the foundation) enters."""
-    for p, q, sg in ((a, a, 1.0), (b, b, 1.0), (a, b, -1.0), (b, a, -1.0)):
-        if p is not None and q is not None:
-            yield keys.index((p, q)), sg
+def _joined(blocks):
+    """(z_x, z_y) of one link over the whole grid from its values per block (z_y is z_x where it was in each)."""
+    if len(blocks) == 1:
+        return blocks[0]
+
+    def join(values):
+        return values[0] if np.ndim(values[0]) == 0 else np.concatenate(values)
+
+    zx = join([zs[0] for zs in blocks])
+    return zx, (zx if all(zs[1] is zs[0] for zs in blocks) else join([zs[1] for zs in blocks]))
+
+
+# --------------------------------------------------------------------------- two free nodes: the planned solve
+#: entries of a direction's 2x2 D in the order of the plan: (0, 0), (0, 1), (1, 0), (1, 1)
+_KEYS = ((0, 0), (0, 1), (1, 0), (1, 1))
+
+
+class _PairPlan:
+    """What a direction's D = [[d00, d01], [d10, d11]] of two free nodes is made of, read once from the links.
+
+    Per direction and entry: the constant links' stiffness kappa and damping gamma summed as Python numbers,
+    the mass mu (diagonal entries), and the indices of the frequency-dependent links whose values enter it.
+    The off-diagonal entries are kept negated (-d01, -d10: the numerators of the inverse's off-diagonal
+    entries), so that every link's value enters with a plus sign and no array is negated.
+    """
+
+    __slots__ = ("varying", "specs", "pos", "values")
+
+    def __init__(self, varying, specs, pos, values):
+        self.varying, self.specs, self.pos = varying, specs, pos
+        # per link (link, node a, node b, its index in varying or None): the kept grid's values, made on use
+        self.values = values
+
+
+#: the entries e = 2 row + column of a direction's D that a link between free-node positions (p, q) enters
+#: (None: the foundation or a fixed node): +1 on its nodes' diagonal, -1 between them (stored negated: +1)
+_TOUCHED = {
+    (p, q): tuple(2 * r + c for r, c in ((p, p), (q, q), (p, q), (q, p)) if r is not None and c is not None)
+    for p in (None, 0, 1)
+    for q in (None, 0, 1)
+}
+
+
+def _pair_plan(system: System, pos):
+    """The :class:`_PairPlan` of a model with two free nodes (cached), or None when a constant link couples x
+    and y (the dense solve).  In Python numbers: a handful of links, where each array call would cost more."""
+    cache = system.cache
+    plan = cache.get("frf-pair-plan", False)
+    if plan is not False:
+        return plan
+    kx, ky, cx, cy = [0j] * 4, [0j] * 4, [0j] * 4, [0j] * 4
+    terms = [[], [], [], []]  # the same in x and y: a link's values enter both directions' entries alike
+    varying, values = [], []
+    get = pos.get
+    for link in system.links:
+        a, b = get(link.a), get(link.b)
+        touched = _TOUCHED[a, b]
+        k, c = link.stiffness._constant, link.damping._constant
+        if k is None or c is None:
+            j = len(varying)
+            varying.append(link)
+            values.append((link, a, b, j))
+            for e in touched:
+                terms[e].append(j)
+            continue
+        values.append((link, a, b, None))
+        (k00, k01), (k10, k11) = link.stiffness.constant_list[0]
+        (c00, c01), (c10, c11) = link.damping.constant_list[0]
+        if k01 or k10 or c01 or c10:
+            plan = None  # x and y couple: no plan
+            break
+        for e in touched:
+            kx[e] += k00
+            ky[e] += k11
+            cx[e] += c00
+            cy[e] += c11
+    else:
+        mu = [0.0] * 4
+        for node, r in pos.items():
+            mu[3 * r] = float(system.masses[node])
+        t = [tuple(v) for v in terms]
+        plan = _PairPlan(
+            tuple(varying),
+            (
+                tuple(zip(kx, cx, mu, t)),
+                tuple(zip(ky, cy, mu, t)),
+            ),
+            pos,
+            values,
+        )
+    cache["frf-pair-plan"] = plan
+    return plan
+
+
+def _pair_values(varying, w):
+    """[(z_x, z_y)] of the frequency-dependent links at ``w`` (z = k + i omega c); None when one couples x and y."""
+    out = []
+    for link in varying:
+        k = link.stiffness.diagonal_values(w)
+        if k is None:
+            return None
+        c = link.damping.diagonal_values(w)
+        if c is None:
+            return None
+        zx = _z(k[0], c[0], w)
+        out.append((zx, zx if _same(k[0], k[1]) and _same(c[0], c[1]) else _z(k[1], c[1], w)))
+    return out
+
+
+def _pair_entry(spec, w, w2, zs, axis):
+    """One entry of D (the off-diagonal ones negated) over ``w``: a complex (nf,) array, or a number.
+
+    kappa + i omega gamma - omega^2 mu is written into the real and imaginary parts of a new array (no
+    complex pass), the frequency-dependent links' values then added or subtracted.
+    """
+    kappa, gamma, mu, terms = spec
+    if not terms and not mu and not gamma:
+        return kappa
+    out = np.empty(w.size, dtype=complex)
+    re, im = out.real, out.imag
+    kr, ki, gr, gi = kappa.real, kappa.imag, gamma.real, gamma.imag
+    # Re = kr - mu omega^2 - gi omega, Im = ki + gr omega
+    if mu:
+        np.multiply(w2, -mu, out=re)
+        if gi:
+            re -= gi * w
+        if kr:
+            re += kr
+    elif gi:
+        np.multiply(w, -gi, out=re)
+        if kr:
+            re += kr
+    else:
+        re.fill(kr)
+    if gr:
+        np.multiply(w, gr, out=im)
+        if ki:
+            im += ki
+    else:
+        im.fill(ki)
+    for j in terms:
+        np.add(out, zs[j][axis], out=out)
+    return out
+
+
+def _pair_block(plan, w, zs, axes, X, a, single, memo=None):
+    """The asked entries of D^-1 over one block of frequencies ``w`` (X rows a:a + w.size), per direction.
+
+    h = n / det with n = d11, d00, -d01, -d10 and det = d00 d11 - d01 d10, one division per asked entry (the
+    same formula whatever else is asked, so that an entry has the same bits alone or with others; one pass
+    fewer than a reciprocal and a product for the usual single pair); inf where det = 0 (an undamped
+    resonance on the grid), never NaN.
+    Returns the one entry itself when ``single`` (X is then not written).  ``memo`` (a kept grid's dict for
+    this block) keeps each direction's entries of D once made, so that the same grid again does only the
+    determinant and the divisions, from the same arrays (the same bits).
+    """
+    w2 = None
+    for axis, pairs in axes:
+        wanted = {e for _, _, e in pairs}
+        d = None if memo is None else memo.get(axis)
+        if d is None:
+            if w2 is None:
+                w2 = w * w
+            specs = plan.specs[axis]
+            d = [None] * 4
+            d[0] = _pair_entry(specs[0], w, w2, zs, axis)
+            d[3] = _pair_entry(specs[3], w, w2, zs, axis)
+            d[1] = _pair_entry(specs[1], w, w2, zs, axis)
+            d[2] = d[1] if specs[2] == specs[1] else _pair_entry(specs[2], w, w2, zs, axis)
+            if memo is not None:
+                memo[axis] = d  # only read from here on
+        det = d[0] * d[3]
+        det -= d[1] * d[2]
+        zero = None if det.all() else det == 0  # (all: cheaper than a count or a comparison)
+        num = (d[3], d[1], d[2], d[0])
+        h = {}
+        last = max(wanted)
+        for e in sorted(wanted):
+            out = det if e == last else None  # det is a temporary of its own: the last entry written into it
+            if zero is None:
+                he = np.divide(num[e], det, out=out)
+            else:
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    he = np.divide(num[e], det, out=out)
+                he[zero] = np.inf  # an undamped resonance on the grid: unbounded, never NaN
+            h[e] = he
+        if single:
+            return h[pairs[0][2]]
+        b = a + w.size
+        for r, col, e in pairs:
+            X[a:b, r, col] = h[e]
+    return None
+
+
+def _pair_direct(system: System, plan: _PairPlan, omega: np.ndarray, in_idx, out_idx) -> "np.ndarray | None":
+    """The direct solve of two free nodes by the plan, block by block; None when a link couples x and y.
+
+    The frequency-dependent links' values of a kept grid (:data:`CACHE_POINTS`) are kept on the system per
+    block (another output, kind or a transmissibility on the same grid does not evaluate the law again, and
+    solves from the same arrays: the same bits as the first call).
+    """
+    nf = omega.size
+    axes = []
+    for axis in (0, 1):
+        cols = [c for c, j in enumerate(in_idx) if j % 2 == axis]
+        rows = [r for r, j in enumerate(out_idx) if j % 2 == axis]
+        if cols and rows:
+            axes.append(
+                (axis, [(r, col, _KEYS.index((out_idx[r] // 2, in_idx[col] // 2))) for r in rows for col in cols])
+            )
+    lo, hi = CACHE_POINTS
+    keep = lo <= nf <= hi
+    parts = None
+    if keep:
+        key = omega.tobytes()
+        hit = system.cache.get("frf-direction-entries")
+        if hit is not None and hit[0] == key:
+            parts = getattr(hit[1], "parts", None)
+    w_all = np.ascontiguousarray(omega, dtype=float)
+    if not axes or nf == 0:
+        # nothing of D is needed (an output that no input moves); the values are still evaluated, so that a
+        # coupling of x and y is found as on any other call
+        if parts is None:
+            for a in range(0, nf, BLOCK):
+                if _pair_values(plan.varying, w_all[a : a + BLOCK]) is None:
+                    return None
+        return np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
+    single = len(axes) == 1 and len(axes[0][1]) == 1 and len(in_idx) == len(out_idx) == 1 and nf <= BLOCK
+    X = None if single else np.zeros((nf, len(out_idx), len(in_idx)), dtype=complex)
+    made = parts is None
+    if made:
+        parts = []
+    blocks = parts if not made else ((a, min(nf, a + BLOCK), None, None) for a in range(0, nf, BLOCK))
+    for a, b, zs, memo in blocks:
+        w = w_all if b - a == nf else w_all[a:b]
+        if zs is None:
+            zs = _pair_values(plan.varying, w)
+            if zs is None:
+                return None
+            if keep:
+                # D's entries kept too where the grid is one block (a long grid would hold three more arrays per
+                # block of fresh memory: its first call pays the page faults, measured ~10 % at 200 000 points)
+                memo = {} if nf <= MEMO_POINTS else None
+                parts.append((a, b, zs, memo))
+        h = _pair_block(plan, w, zs, axes, X, a, single, memo)
+        if single:
+            X = h.reshape(nf, 1, 1)
+    if keep and made:
+        system.cache["frf-direction-entries"] = (key, _LateEntries(system, w_all, plan.pos, plan.values, parts))
+    return X

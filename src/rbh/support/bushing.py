@@ -175,6 +175,64 @@ def end_factor(G, bulk_compliance, inner_radius, thickness, length) -> np.ndarra
     )
 
 
+def _tanh_times_y(mu2, length):
+    """(n, d) with tanh(y) / y = n / d for y = mu L / 2 from mu^2 (complex, C-contiguous), or None outside the
+    fast formulas.
+
+    The fast formulas hold where Re mu^2 > 1e-150 (the square root in real arithmetic: Re y = sqrt((|mu^2| +
+    Re mu^2) L^2 / 8), Im y = Im mu^2 L^2 / (8 Re y), no cancellation), |mu^2|^2 is finite and |y| >= 1/2
+    (|mu^2| >= 1 / L^2; below, 1 - tanh(y) / y needs its series).  There Re y >= |Im y| (arg mu^2 within
+    +-90 deg) and Re y >= 1 / sqrt(8), and tanh y comes from two real functions by the addition theorem
+
+        tanh(p + i q) = (tanh p + i tan q) / (1 + i tanh p tan q),   tanh p = (1 - e) / (1 + e), e = exp(-2 p)
+
+    (e <= exp(-1 / sqrt 2): no cancellation): an exponential and a tangent of real arrays, ~2/3 of the cost of
+    the complex exponential exp(-2 y); n = tanh p + i tan q and d = (1 + i tanh p tan q) y.
+    """
+    A, B = mu2.real, mu2.imag
+    if not (A.size and A.min() > 1e-150 and np.abs(mu2.view(np.float64)).max() < 1e150):
+        return None  # (|mu^2|^2 stays finite, and by Re mu^2 > 1e-150 normal)
+    r2 = A * A
+    r2 += B * B
+    L2 = length * length
+    if not r2.min() * (L2 * L2) >= 1.0:
+        return None
+    p = np.sqrt(r2)  # |mu^2|
+    p += A
+    p *= L2 / 8
+    np.sqrt(p, out=p)  # Re y
+    q = np.multiply(B, L2 / 8)
+    q /= p  # Im y
+    e = np.multiply(p, -2.0)
+    np.exp(e, out=e)
+    T = np.subtract(1.0, e)
+    e += 1.0
+    T /= e  # tanh(Re y)
+    tq = np.tan(q)
+    # (1 - tanh(y) / y) = 1 - (T + i tq) / ((1 + i T tq) y), (1 + i u)(p + i q) = (p - u q) + i (q + u p)
+    u = np.multiply(T, tq, out=e)
+    den = np.empty(p.shape, dtype=complex)
+    np.multiply(u, q, out=den.real)
+    np.subtract(p, den.real, out=den.real)
+    np.multiply(u, p, out=den.imag)
+    den.imag += q
+    out = np.empty(p.shape, dtype=complex)
+    out.real = T
+    out.imag = tq
+    return out, den
+
+
+def _end_factor_of_mu2(mu2, length):
+    """1 - tanh(y) / y for y = mu L / 2 from mu^2 (complex, C-contiguous), or None outside the fast formulas
+    (:func:`_tanh_times_y`)."""
+    found = _tanh_times_y(mu2, length)
+    if found is None:
+        return None
+    num, den = found
+    num /= den
+    return np.subtract(1.0, num, out=num)
+
+
 def thin_layer_bush_stiffness(
     G, bulk_compliance, inner_radius: float, thickness: float, length: float, infinite: bool = False
 ) -> np.ndarray:
@@ -187,26 +245,34 @@ def thin_layer_bush_stiffness(
     Kc = np.asarray(bulk_compliance, dtype=complex)
     R = inner_radius + thickness / 2
     t = thickness
-    GK = G * Kc  # G / K, used twice
-    mu2 = GK * (12 / t**2)
+    mu2 = G * (Kc * (12 / t**2))  # 1/R^2 + 12 G / (K t^2)
     mu2 += 1 / R**2
     if infinite:
-        ends = 1.0
+        ends = np.reciprocal(mu2)  # no end loss: ends / mu^2 = 1 / mu^2
     else:
-        # mu computed once (end_factor would take the square root again); Re mu^2 >= 1/R^2 > 0 whenever
-        # Re(G/K) >= 0, so the real-arithmetic square root applies
-        y = _sqrt_right(mu2)
-        y *= length / 2
-        ends = _ends(y)
-    # k = pi R L G [(12 / t^3)(1 - 2 G / (3 K)) ends / mu^2 + 3 / t], in place: one array, each pass a sweep
-    k = np.multiply(GK, -2 / 3)
-    k += 1
-    k *= ends
-    k /= mu2
-    k *= 12 / t**3
-    k += 3 / t
+        # Re mu^2 >= 1/R^2 > 0 whenever Re(G/K) >= 0: tanh(y) / y = n / d from mu^2 in real arithmetic
+        # (_tanh_times_y), and ends / mu^2 = (d - n) / (d mu^2): one complex division; elsewhere mu once
+        # (end_factor would take the square root again) and _ends
+        found = _tanh_times_y(mu2, float(length)) if mu2.ndim == 1 and np.ndim(length) == 0 else None
+        if found is None:
+            y = _sqrt_right(mu2)
+            y *= length / 2
+            ends = _ends(y)
+            ends /= mu2
+        else:
+            num, den = found
+            np.subtract(den, num, out=num)
+            den *= mu2
+            ends = np.divide(num, den, out=num)
+    # k = pi R L G [(12 / t^3)(1 - 2 G / (3 K)) ends / mu^2 + 3 / t], the constants folded: one array, each
+    # pass a sweep; 1 - 2 G / (3 K) = 1 + t^2 / (18 R^2) - (t^2 / 18) mu^2 (G / K not kept: the same absolute
+    # round-off, ~1 ulp of 1 + t^2 / (18 R^2))
+    c1, c3 = np.pi * R * length * 12 / t**3, np.pi * R * length * 3 / t
+    k = np.multiply(mu2, -c1 * t**2 / 18)
+    k += c1 * (1 + t**2 / (18 * R**2))
+    k *= ends  # ends / mu^2
+    k += c3
     k *= G
-    k *= np.pi * R * length
     return k
 
 
