@@ -168,6 +168,7 @@ MEANINGS = {
     "--points": "",  # a number of points of the command's own grid
     "--seed": "seed",
     "--scheduler": "dask cluster",
+    "--scheduler-file": "dask cluster",
     "--workers": "dask cluster",
     "--map": "DOF",
     "--vary": "varied key",
