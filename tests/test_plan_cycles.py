@@ -45,11 +45,7 @@ def _system(kind: str) -> System:
         ("paper", "BlockReceptance"),
         ("undamped", "_Undamped"),
         ("coupled", "ModalExpansion"),
-        pytest.param(
-            "frequency-dependent",
-            "_Direct",
-            marks=pytest.mark.xfail(strict=True, reason="direct_frf._Entries holds its system (fixed with fdfast)"),
-        ),
+        ("frequency-dependent", "_Direct"),
     ],
 )
 def test_a_system_is_freed_without_the_collector_whatever_plan_its_frf_made(kind, plan_type):

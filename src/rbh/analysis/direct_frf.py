@@ -40,6 +40,7 @@ solve in :mod:`rbh.analysis._numba_laws` (not kept on the system).
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 
@@ -283,6 +284,14 @@ def _z(k, c, omega):
     return z
 
 
+def _alive(ref) -> System:
+    """The system behind a weak reference of its cached entries (only its cache holds them)."""
+    found = ref()
+    if found is None:
+        raise RuntimeError("the system of these FRF entries no longer exists")
+    return found
+
+
 class _Entries:
     """The entries of D per direction over one grid, assembled from the link values on first use.
 
@@ -293,7 +302,8 @@ class _Entries:
     __slots__ = ("_system", "_omega", "_pos", "_values", "_done")
 
     def __init__(self, system, omega, pos, values):
-        self._system, self._omega, self._pos, self._values = system, omega, pos, values
+        # weakly: these are kept in the system's cache, and a strong reference would make a cycle
+        self._system, self._omega, self._pos, self._values = weakref.ref(system), omega, pos, values
         self._done = [None, None]
 
     def axis(self, axis: int):
@@ -331,7 +341,7 @@ class _Entries:
             if (a is None) != (b is None):
                 G[id(link)] = z  # the system keeps its links alive: ids are stable
         w2 = omega * omega
-        masses = self._system.masses
+        masses = _alive(self._system).masses
         for node, p in self._pos.items():
             key = (p, p)
             w2m = w2 * masses[node]
@@ -512,7 +522,7 @@ def _compiled_pair(kernel, system: System, omega: np.ndarray, pos, in_idx, out_i
         n = min(nb, nf - a)
         if not kernel.moduli_mu(r[a : a + n], law, elastic, nu_or_k, geometry, geo, G, GK, mu2, y):
             return None  # an argument outside the compiled formulas: the numpy path
-        for ((kappa, gamma, mu, sign, wanted), pairs), out in zip(plans, outs):
+        for ((kappa, gamma, mu, sign, wanted), pairs), out in zip(plans, outs, strict=True):
             zs = z[a : a + n] if keep else z[:n]
             kernel.layer_pair(
                 w[a : a + n], geometry, geo, G[:n], GK[:n], mu2[:n], y[:n], zs, kappa, gamma, mu, sign, wanted, out
@@ -541,7 +551,8 @@ class _LateEntries:
     __slots__ = ("_system", "_omega", "_pos", "_values", "_entries", "parts")
 
     def __init__(self, system, omega, pos, values, parts=None):
-        self._system, self._omega, self._pos, self._values = system, omega, pos, values
+        # weakly: these are kept in the system's cache, and a strong reference would make a cycle
+        self._system, self._omega, self._pos, self._values = weakref.ref(system), omega, pos, values
         self._entries = None
         self.parts = parts
 
@@ -556,7 +567,7 @@ class _LateEntries:
                 elif isinstance(zs, int):
                     zs = _joined([p[2][zs] for p in self.parts])
                 values.append((lk, a, b, zs))
-            self._entries = _Entries(self._system, w, self._pos, values)
+            self._entries = _Entries(_alive(self._system), w, self._pos, values)
         return self._entries
 
     def axis(self, axis: int):
@@ -656,8 +667,8 @@ def _pair_plan(system: System, pos):
         plan = _PairPlan(
             tuple(varying),
             (
-                tuple(zip(kx, cx, mu, t)),
-                tuple(zip(ky, cy, mu, t)),
+                tuple(zip(kx, cx, mu, t, strict=True)),
+                tuple(zip(ky, cy, mu, t, strict=True)),
             ),
             pos,
             values,
