@@ -10,15 +10,20 @@ written for their script applies.
 import inspect
 import os
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import rbh
-from rbh.errors import DataWarning, user_stacklevel
+from rbh.errors import DataWarning, NumericalWarning, user_stacklevel
 from rbh.frfdata import COHERENCE_TOLERANCE, FRFData
 from rbh.identify.estimate import estimate_frf
 from rbh.io.frf_csv import read_frf_csv
+from rbh.nonlinear.model import build_model
+from rbh.nonlinear.response import frequency_response
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def _here() -> int:
@@ -65,6 +70,21 @@ def test_estimator_warning_names_the_callers_line():
     assert est.frfs[0].n_averages == 7
     w = _only(record, DataWarning, "only 7 averages")
     assert (w.filename, w.lineno) == (__file__, line)
+
+
+def test_continuation_warnings_name_the_callers_line():
+    # frequency_response -> continue_branch -> warnings.warn (two rbh modules deep), then frequency_response's
+    # own warning.  A tangent may turn by 1e-9 degrees per step only, and no corner is accepted: the first
+    # step fails at every size down to min_step, so the continuation stops at its start.
+    model = build_model(rbh.load_machine(EXAMPLES / "hbm_forced_clearance.toml"))
+    kw = {"h_check": 0, "progress": False, "max_angle_deg": 1e-9, "kinks": False, "step": 0.01, "min_step": 0.01}
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        line, r = _here(), frequency_response(model, 20.0, 200.0, 3, **kw)
+    assert r.f_hz.tolist() == [20.0]
+    stopped = _only(record, NumericalWarning, "continuation stopped at 20 Hz")
+    short = _only(record, NumericalWarning, "did not reach 200 Hz")
+    assert [(w.filename, w.lineno) for w in (stopped, short)] == [(__file__, line)] * 2
 
 
 def _as_rbh_code(source: str, name: str) -> dict:

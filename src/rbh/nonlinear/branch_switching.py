@@ -14,7 +14,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import InputError, NumericalWarning
+from ..errors import InputError, NumericalWarning, user_stacklevel
 from ..progress import Progress
 from .continuation import Branch, continue_branch, corrector
 from .hbm import HarmonicBalance, NewtonFailure
@@ -51,7 +51,11 @@ def follow_period_doublings(model: NonlinearModel, result: HBMResult, fmin: floa
         try:
             b = period_doubling_branch(model, result, p, fmin, fmax, **kw)
         except (InputError, NewtonFailure) as exc:
-            warnings.warn(f"no period-2T branch followed from {result.f_hz[p]:.4g} Hz: {exc}", NumericalWarning)
+            warnings.warn(
+                f"no period-2T branch followed from {result.f_hz[p]:.4g} Hz: {exc}",
+                NumericalWarning,
+                stacklevel=user_stacklevel(),
+            )
             continue
         # two period doublings joined by one period-2T branch give it twice: keep it once
         key = (b.f_hz.min(), b.f_hz.max(), b.harmonics[:, 1, :].max())
@@ -225,6 +229,8 @@ def follow_branch_points(model: NonlinearModel, result: HBMResult, fmin: float, 
             out.append(branch_point_branch(model, result, p, fmin, fmax, **kw))
         except (InputError, NewtonFailure) as exc:
             warnings.warn(
-                f"no branch followed from the branch point at {result.f_hz[p]:.4g} Hz: {exc}", NumericalWarning
+                f"no branch followed from the branch point at {result.f_hz[p]:.4g} Hz: {exc}",
+                NumericalWarning,
+                stacklevel=user_stacklevel(),
             )
     return dataclasses.replace(result, crossing_branches=out)

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import NumericalWarning
+from ..errors import NumericalWarning, user_stacklevel
 from .hbm import HarmonicBalance, NewtonFailure, _solve
 
 __all__ = ["Branch", "branch_point_direction", "continue_branch", "refine_fold", "switch_branch"]
@@ -269,6 +269,7 @@ def continue_branch(
                     f"harmonic-balance continuation stopped at {Y[-1] * w_ref / 2 / np.pi:.6g} Hz: "
                     "the corrector fails even with the smallest step",
                     NumericalWarning,
+                    stacklevel=user_stacklevel(),
                 )
                 break
             continue

@@ -89,7 +89,7 @@ def h_convergence(
         m1 = np.abs(np.asarray(multipliers)[[i for _, i in kept], 0])
         m2 = np.abs(st2.multipliers[:, 0])
         s1, s2 = m1 <= 1 + STABILITY_TOL, m2 <= 1 + STABILITY_TOL
-        for (p, _), a, b, meth in zip(kept, m1, m2, st2.method):
+        for (p, _), a, b, meth in zip(kept, m1, m2, st2.method, strict=True):
             out["per_point"][p].update(
                 {"max_multiplier": float(a), "max_multiplier_check": float(b), "stability_method_check": meth}
             )
@@ -131,7 +131,7 @@ def extended_det_signs(hb: HarmonicBalance, branch: Branch) -> np.ndarray:
     if signs is not None and len(signs) == len(branch.omega):
         return np.asarray(signs, dtype=float)
     out = np.empty(len(branch.omega))
-    for p, (X, w, t) in enumerate(zip(branch.X, branch.omega, branch.tangent)):
+    for p, (X, w, t) in enumerate(zip(branch.X, branch.omega, branch.tangent, strict=True)):
         _, JX, Jw = hb.residual_and_jacobians(X, w)
         J = np.empty((hb.m + 1, hb.m + 1))
         J[:-1, :-1] = JX * (branch.x_ref / branch.f_ref)

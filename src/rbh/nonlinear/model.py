@@ -209,7 +209,7 @@ class NonlinearModel:
         theta = self.cage_angle if cage_angle is None else cage_angle
         f = K = 0.0
         n = len(self.dofs)
-        for (B, c), BB in zip(self.link_contacts, self._link_outer):
+        for (B, c), BB in zip(self.link_contacts, self._link_outer, strict=True):
             F, Kb = self._law(c, q @ B.T, mode, theta)
             f = f + F @ B
             # B^T Kb B as one (N, 4) x (4, n^2) product: a batched matmul of tiny matrices costs 4x more
@@ -236,7 +236,7 @@ class NonlinearModel:
         q0 = np.asarray(q0, dtype=float)
         return {
             link.name: self._law(c, B @ q0, mode, self.cage_angle)[1]
-            for link, (B, c) in zip(self.links, self.link_contacts)
+            for link, (B, c) in zip(self.links, self.link_contacts, strict=True)
         }
 
     def loaded_elements(self, q, cage_angle=None) -> np.ndarray:
@@ -383,7 +383,7 @@ class NonlinearModel:
         # (exact for links in series with the clearance split like the compliance): one linearised solve
         J, rhs = self.K.copy(), fs.copy()
         mode_ = "cage-averaged" if mode == "cage-averaged" else "frozen"
-        for link, (B, cl) in zip(self.links, self.link_contacts):
+        for link, (B, cl) in zip(self.links, self.link_contacts, strict=True):
             dl = link.share * d0
             Fl, Kl = self._law(cl, dl, mode_, self.cage_angle)
             J += B.T @ Kl @ B
@@ -529,7 +529,7 @@ class NonlinearModel:
                     "K_n_unit": f"N/m^{c.exponent:g}",
                     "radial_clearance_m": c.radial_clearance,
                 }
-                for link, (_, c) in zip(self.links, self.link_contacts)
+                for link, (_, c) in zip(self.links, self.link_contacts, strict=True)
             ],
             "cage_angle_deg": math.degrees(self.cage_angle),
         }

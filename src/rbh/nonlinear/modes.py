@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError, NumericalWarning
+from ..errors import InputError, NumericalWarning, user_stacklevel
 from ..progress import Progress
 from ..results import Result, finish_plot, plot_axes
 from .hbm import HarmonicBalance, check_size, default_time_samples
@@ -448,7 +448,11 @@ def epmc_backbone(
         raise InputError("amplitudes", float(a[0]), f"a starting amplitude where the EPMC converges ({stopped})")
     reached = A.size == a.size
     if not reached:
-        warnings.warn(f"nonlinear mode continuation stopped at {A[-1]:.4g} m: {stopped}", NumericalWarning)
+        warnings.warn(
+            f"nonlinear mode continuation stopped at {A[-1]:.4g} m: {stopped}",
+            NumericalWarning,
+            stacklevel=user_stacklevel(),
+        )
     X = Y[:, : hb.m]
     w, xi = Y[:, hb.m], Y[:, hb.m + 1]
     hc = {}
@@ -472,13 +476,18 @@ def epmc_backbone(
             }
         except EPMCFailure as exc:
             hc = {"H": H, "H_check": H2, "amplitude_m": float(A[-1]), "failed": str(exc)}
-            warnings.warn(f"convergence check in H failed: {exc}", NumericalWarning)
+            warnings.warn(
+                f"convergence check in H failed: {exc}",
+                NumericalWarning,
+                stacklevel=user_stacklevel(),
+            )
         if "relative_change_f" in hc and max(hc["relative_change_f"], hc["relative_change_zeta"]) > H_TOLERANCE:
             warnings.warn(
                 f"nonlinear mode not converged in H: from H = {H} to {H2} the frequency changes by "
                 f"{hc['relative_change_f']:.2g} and the damping by {hc['relative_change_zeta']:.2g}; "
                 "raise the number of harmonics",
                 NumericalWarning,
+                stacklevel=user_stacklevel(),
             )
     bar.done(f"{A.size} points")
     dofs = tuple(dofs) if dofs is not None else tuple(f"q{j}" for j in range(n))

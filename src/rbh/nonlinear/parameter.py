@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError, NumericalWarning
+from ..errors import InputError, NumericalWarning, user_stacklevel
 from ..progress import Progress
 from ..results import Result, finish_plot, plot_axes
 from ..units import DIMENSIONS, parse_quantity
@@ -437,6 +437,7 @@ def parameter_response(
         warnings.warn(
             f"the model's dependence on {key} is interpolated with a relative error {prob.interpolation_error:.2g}",
             NumericalWarning,
+            stacklevel=user_stacklevel(),
         )
     m0 = prob.model_at(lo)
     q0 = m0.static_equilibrium(m0.mode)
@@ -506,6 +507,7 @@ def parameter_response(
             f"harmonic balance not converged in H: the peak amplitudes change by "
             f"{100 * hc['max_relative_change']:.2g} % from H = {H} to {hc['H_check']}; raise the number of harmonics",
             NumericalWarning,
+            stacklevel=user_stacklevel(),
         )
     if not hc.get("labels_agree", True):
         warnings.warn(
@@ -513,10 +515,13 @@ def parameter_response(
             f"{key} = " + ", ".join(f"{v:.6g}" for v in hc["label_differences_at_value"]) + f" {unit}; "
             "raise the number of harmonics",
             NumericalWarning,
+            stacklevel=user_stacklevel(),
         )
     if not reached:
         warnings.warn(
-            f"parameter continuation did not reach {key} = {hi:g} {unit}: {cont['stopped']}", NumericalWarning
+            f"parameter continuation did not reach {key} = {hi:g} {unit}: {cont['stopped']}",
+            NumericalWarning,
+            stacklevel=user_stacklevel(),
         )
     crossing = []
     if branch_points:
@@ -567,6 +572,7 @@ def _crossing_branches(prob, branch, flags, key, unit, f_hz, H, m0, shooting, ma
             warnings.warn(
                 f"no branch followed from the branch point at {key} = {branch.omega[i]:.6g} {unit}: {exc}",
                 NumericalWarning,
+                stacklevel=user_stacklevel(),
             )
             continue
         # two branch points joined by one crossing branch give it twice: keep it once

@@ -14,7 +14,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import NumericalWarning
+from ..errors import NumericalWarning, user_stacklevel
 from .continuation import refine_fold
 from .hbm import NewtonFailure, default_time_samples
 from .stability import bifurcations, stability
@@ -121,7 +121,7 @@ def branch_labels(prob, branch, shooting):
 
 def branch_amplitudes(prob, branch):
     """Peak amplitudes (P, n) at each point's p and the means (P, n)."""
-    A = np.array([prob.hb_at(p).peak_amplitudes(X) for X, p in zip(branch.X, branch.omega)])
+    A = np.array([prob.hb_at(p).peak_amplitudes(X) for X, p in zip(branch.X, branch.omega, strict=True)])
     return A, branch.X.reshape(len(branch.omega), -1, prob.hb0.n)[:, 0, :]
 
 
@@ -146,6 +146,7 @@ def continued_with_aliasing_check(prob, run, n_time):
             f"AFT aliasing: the nonlinear force's harmonics change by {checks[-1]['relative_change']:.2g} "
             f"(relative) from {prob.n_time} to {2 * prob.n_time} time samples; raise [nonlinear] time_samples",
             NumericalWarning,
+            stacklevel=user_stacklevel(),
         )
     return branch, checks
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError, NumericalWarning
+from ..errors import InputError, NumericalWarning, user_stacklevel
 from ..progress import Progress
 from ..results import Result, finish_plot, plot_axes
 from .continuation import continue_branch, refine_fold
@@ -508,12 +508,17 @@ def frequency_response(
             f"{alias_checks[-1]['relative_change']:.2g} (relative) from {hb.n_time} to "
             f"{2 * hb.n_time} time samples; raise [nonlinear] time_samples",
             NumericalWarning,
+            stacklevel=user_stacklevel(),
         )
     branch.extra["aliasing"] = alias_checks
     reached = branch.stopped == "reached the end frequency"
     branch.extra["reached_end"] = reached
     if not reached:
-        warnings.warn(f"harmonic-balance continuation did not reach {fmax:g} Hz: {branch.stopped}", NumericalWarning)
+        warnings.warn(
+            f"harmonic-balance continuation did not reach {fmax:g} Hz: {branch.stopped}",
+            NumericalWarning,
+            stacklevel=user_stacklevel(),
+        )
     return _assemble(
         model, hb, branch, mode, t_start, H2, n_checks, stability_steps, bar, shooting=shooting, refine=refine
     )
@@ -561,6 +566,7 @@ def _assemble(
                 f"{100 * check['max_relative_change']:.2g} % from H = {H} to {H2} near "
                 f"{check['at_f_hz']:.4g} Hz; raise the number of harmonics",
                 NumericalWarning,
+                stacklevel=user_stacklevel(),
             )
         if not check.get("labels_agree", True):
             warnings.warn(
@@ -569,6 +575,7 @@ def _assemble(
                 + ", ".join(f"{f:.4g}" for f in check["label_differences_hz"])
                 + " Hz; raise the number of harmonics",
                 NumericalWarning,
+                stacklevel=user_stacklevel(),
             )
     t_total = time.perf_counter() - t_start
     bar.done(f"{len(branch.omega)} points")

@@ -245,7 +245,9 @@ def shoot(
                 raise RuntimeError(f"shooting: the integration failed ({sol.message})")
             if sol.status != 1:
                 return sol.y[:, -1], count
-            hit = [(te[0], j, ye[0]) for j, (te, ye) in enumerate(zip(sol.t_events, sol.y_events)) if len(te)]
+            hit = [
+                (te[0], j, ye[0]) for j, (te, ye) in enumerate(zip(sol.t_events, sol.y_events, strict=True)) if len(te)
+            ]
             te, j, z = min(hit, key=lambda h: h[0])
             # this gap, and any that change with it (e.g. pairs symmetric about the load line), changed side
             together = np.flatnonzero(np.abs(gap_values(te, z)) <= 1e-9 * x_s)
