@@ -50,7 +50,7 @@ def test_tangent_stiffness_is_the_derivative_of_the_force(hc, averaged):
         d = rng.normal(scale=3e-5, size=2) + np.array([0.0, 4e-5])
         cage = rng.uniform(0, 2 * np.pi)
 
-        def F(x):
+        def F(x, cage=cage):
             if averaged:
                 return hc.averaged_force_and_stiffness(x[0], x[1])[0]
             return hc.force(x[0], x[1], cage)
@@ -68,12 +68,12 @@ def test_cage_average_against_adaptive_quadrature(hc):
     A = hc.Z * hc.K_n * ca ** (n + 1) / (2 * math.pi)
     for r in (abs(c) * 1.7 + 1e-6, 3e-5, 1e-4):
         phi0 = math.acos(max(-1.0, min(1.0, c / r)))
-        f = A * quad(lambda p: (r * math.cos(p) - c) ** n * math.cos(p), -phi0, phi0, epsabs=0, epsrel=1e-13)[0]
+        f = A * quad(lambda p, r=r: (r * math.cos(p) - c) ** n * math.cos(p), -phi0, phi0, epsabs=0, epsrel=1e-13)[0]
         k = (
             A
             * n
             * quad(
-                lambda p: (r * math.cos(p) - c) ** (n - 1) * math.cos(p) ** 2,
+                lambda p, r=r: (r * math.cos(p) - c) ** (n - 1) * math.cos(p) ** 2,
                 -phi0,
                 phi0,
                 epsabs=0,

@@ -144,7 +144,7 @@ def test_monodromy_from_the_orbit_matches_the_variational_equations():
         Phi = monodromy(hb, br.X[i], w)[0]
         y0 = np.concatenate(state_at_zero(hb, br.X[i], w))
         ref = monodromy_time_domain(
-            [[m]], [[c]], [[k]], g, gk, lambda t: np.array([F * np.cos(w * t)]), y0, 2 * np.pi / w
+            [[m]], [[c]], [[k]], g, gk, lambda t, w=w: np.array([F * np.cos(w * t)]), y0, 2 * np.pi / w
         )
         mu = np.sort_complex(np.linalg.eigvals(Phi))
         mu_ref = np.sort_complex(np.linalg.eigvals(ref))

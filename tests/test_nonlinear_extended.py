@@ -231,7 +231,7 @@ def test_small_extra_masses_approach_the_4dof_model_at_first_order():
         me = build_model(rbh.load_machine(path, over))
         hbe = harmonic_balance_problem(me, 7)
         err = 0.0
-        for (f, branch), X4 in ref.items():
+        for (f, _branch), X4 in ref.items():
             Xe, _ = hbe.solve(
                 _extended_guess(X4, m4, me, hbe), 2 * np.pi * f, r4.continuation["x_ref_m"], r4.continuation["f_ref_n"]
             )

@@ -210,7 +210,7 @@ def test_bearing_orbit_matches_solve_ivp_dop853_at_rtol_1e_10(bearing):
     roots = []
     for i in flips:
         j = int(np.flatnonzero(np.sign(G[i + 1]) != np.sign(G[i]))[0])
-        roots.append(brentq(lambda t: gaps(t, ref.sol(t)[:n])[j], ts[i], ts[i + 1], xtol=1e-16))
+        roots.append(brentq(lambda t, j=j: gaps(t, ref.sol(t)[:n])[j], ts[i], ts[i + 1], xtol=1e-16))
     ends = np.array([seg[1] for seg in run.segments[:-1]])
     assert np.max(np.abs(ends - np.array(roots))) < 1e-8 * T
     # the dense output of the segments follows scipy's orbit between the steps

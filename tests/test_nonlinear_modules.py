@@ -44,5 +44,5 @@ def test_a_moved_name_is_the_new_modules_object_under_its_old_import(old, name, 
 def test_an_unknown_name_is_still_an_attribute_error(old):
     module = importlib.import_module(f"rbh.nonlinear.{old}")
     with pytest.raises(AttributeError, match="no_such_name"):
-        module.no_such_name
+        _ = module.no_such_name
     assert not hasattr(module, "no_such_name")

@@ -149,10 +149,10 @@ def test_fold_refined_to_the_closed_form_fold_of_the_one_harmonic_duffing():
     def G(A, w):  # F^2 = A^2 [(1 - w^2 + 3/4 k3 A^2)^2 + (c w)^2]
         return A**2 * ((1 - w**2 + 0.75 * k3 * A**2) ** 2 + (c * w) ** 2) - F**2
 
+    h = 1e-6  # finite-difference step of dG/dA (the same for every fold)
     for i in turns:
         X, w = refine_fold(hb, br, i)
         A = math.hypot(X[1], X[2])
-        h = 1e-6
         ref = fsolve(lambda z: [G(z[0], z[1]), (G(z[0] + h, z[1]) - G(z[0] - h, z[1])) / (2 * h)], [A, w], xtol=1e-13)
         assert abs(w - ref[1]) < 1e-7 * ref[1]
         assert abs(br.omega[i] - ref[1]) > 10 * abs(w - ref[1])  # the nearest point is farther

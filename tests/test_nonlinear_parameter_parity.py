@@ -7,6 +7,7 @@ p (no interpolation), and a harmonic balance with many more AFT samples.
 
 import math
 import warnings
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -132,7 +133,7 @@ def test_time_samples_are_doubled_until_the_aliasing_check_holds(machine, monkey
     checks = r.continuation["aliasing"]
     assert len(checks) >= 2 and checks[0]["relative_change"] > 1e-5 >= checks[-1]["relative_change"]
     assert [c["time_samples"] for c in checks] == [checks[0]["time_samples"] * 2**k for k in range(len(checks))]
-    assert all(a["relative_change"] > b["relative_change"] for a, b in zip(checks, checks[1:]))
+    assert all(a["relative_change"] > b["relative_change"] for a, b in pairwise(checks))
     assert r.info["time_samples"] == checks[-1]["time_samples"]
 
 
