@@ -36,6 +36,7 @@ import argparse  # noqa: E402
 import sys  # noqa: E402
 import timeit  # noqa: E402
 import warnings  # noqa: E402
+from functools import partial  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -79,20 +80,16 @@ def main() -> None:
     args = ap.parse_args()
     for name, fmin, fmax, f, index, periods, rtol in CASES:
         model, q0, v0 = start_state(EXAMPLES / name, fmin, fmax, f, index)
-        runs = {}
-
-        def by_simulate():
-            runs["simulate"] = simulate(model, periods / f, 0.0, forcing_frequency_hz=f, initial=(q0, v0), rtol=rtol)
-
-        def by_own():
-            runs["own"] = integrate_orbit(model, f, q0, v0, periods, rtol=rtol)
-
-        t_sim, t_own = best_of(by_simulate, args.repeat)[0], best_of(by_own, args.repeat)[0]
-        a, b = runs["simulate"].amplitude(), runs["own"].amplitude()
+        # partial binds this case's values now (best_of runs them before the next case anyway)
+        by_simulate = partial(simulate, model, periods / f, 0.0, forcing_frequency_hz=f, initial=(q0, v0), rtol=rtol)
+        by_own = partial(integrate_orbit, model, f, q0, v0, periods, rtol=rtol)
+        t_sim, _, sim = best_of(by_simulate, args.repeat)
+        t_own, _, own = best_of(by_own, args.repeat)
+        a, b = sim.amplitude(), own.amplitude()
         diff = max(abs(b[d] - a[d]) / a[d] for d in COMPARED if d in a)
         print(
             f"{name} at {f:g} Hz, {periods} periods, rtol {rtol:g}: simulate {t_sim:.2f} s "
-            f"({runs['simulate'].info['n_rhs']} right-hand sides), own loop {t_own:.2f} s ({runs['own'].nfev}); "
+            f"({sim.info['n_rhs']} right-hand sides), own loop {t_own:.2f} s ({own.nfev}); "
             f"ratio {t_sim / t_own:.1f}; peak amplitudes agree to {diff:.1e}"
         )
     me = build_model(rbh.load_machine(EXAMPLES / "hbm_forced_clearance_extended.toml"))
