@@ -24,13 +24,27 @@ from pathlib import Path
 
 from .errors import InputError
 
-__all__ = ["MAX_MEMORY_BYTES", "check_memory", "commit", "lock_dir", "make_dir", "transaction"]
+__all__ = [
+    "MAX_MEMORY_BYTES",
+    "check_memory",
+    "check_writable",
+    "commit",
+    "declare",
+    "lock_dir",
+    "make_dir",
+    "make_parents",
+    "transaction",
+    "write_error",
+]
 
 #: Working memory a single command may plan to allocate for its arrays (bytes).  Chosen well inside
 #: a small machine's memory (the 2-core CI machine has 24 GiB shared by several jobs).
 MAX_MEMORY_BYTES = 2 * 1024**3
 
 _STACK: list["_Transaction"] = []
+
+#: output locations as the user named them: absolute path -> (option, value as given), see :func:`declare`
+_DECLARED: dict[str, tuple[str, str]] = {}
 
 
 class _Transaction:
@@ -45,6 +59,7 @@ def transaction():
     """Stage every output file of the enclosed work; rename them all at the end, or remove them all."""
     t = _Transaction()
     _STACK.append(t)
+    declared = dict(_DECLARED)  # the outputs named by this command are forgotten after it
     done = False
     try:
         yield t
@@ -53,10 +68,15 @@ def transaction():
         check()  # a signal that something swallowed still cancels the outputs
         with _signals_deferred():  # all renames or none: a signal now waits until they are done
             for tmp, final in t.staged:
-                _replace(tmp, final)
+                try:
+                    _replace(tmp, final)
+                except OSError as exc:  # named by the user's option and path, never by the temporary
+                    raise write_error(final, exc) from None
             done = True
     finally:
         _STACK.remove(t)
+        _DECLARED.clear()
+        _DECLARED.update(declared)
         if not done:
             for tmp, _ in t.staged:
                 if tmp.is_dir():
@@ -149,6 +169,95 @@ def lock_dir(path: str | os.PathLike, option: str) -> None:
     if _STACK:
         _STACK[-1].locks.append(fd)
     # outside a transaction the lock lasts as long as the process
+
+
+def declare(path: str | os.PathLike, option: str, value: str | None = None) -> None:
+    """Note that ``path`` (a file, or a directory files are written into) is what the user named ``option``.
+
+    A write that fails later (a full disk, a permission lost) is then reported as ``option: got
+    'value', expected a writable location (...)`` (:func:`write_error`), not by a temporary's name.
+    Inside a :func:`transaction` the note lasts until its end.
+    """
+    _DECLARED[os.path.abspath(path)] = (option, str(path) if value is None else str(value))
+
+
+def write_error(path: str | os.PathLike, exc: BaseException | None = None, reason: str | None = None) -> InputError:
+    """The one-line error of a failed write to ``path``, naming the option and the location the user gave.
+
+    ``path`` is the final name of the output (or a file inside an output directory), never a temporary;
+    ``reason``, or the OS error's text, says what went wrong.
+    """
+    if reason is None:
+        reason = (getattr(exc, "strerror", None) or str(exc)) if exc is not None else "it cannot be written"
+    target = os.path.abspath(path)
+    option, value, inside = "output", str(path), False
+    for candidate in [target, *map(str, Path(target).parents)]:
+        if candidate in _DECLARED:
+            option, value = _DECLARED[candidate]
+            inside = candidate != target
+            break
+    where = f"writing {path}: " if inside else ""
+    return InputError(option, value, f"a writable location ({where}{reason})")
+
+
+def check_writable(
+    path: str | os.PathLike, option: str, value: str | None = None, kind: str = "file"
+) -> Path:
+    """Refuse, before any work, an output location that cannot be written; declare it (:func:`declare`).
+
+    ``kind``: ``"file"`` -- a file, written to a temporary sibling and renamed onto ``path`` (so its
+    directory, or the nearest existing one of its missing parents, must take new files; ``path`` must
+    not be a directory); ``"dir"`` -- a directory files are written into (created if missing; not an
+    existing file); ``"replaced-dir"`` -- a directory replaced as a whole by a sibling (a Zarr store,
+    ``rbh paper``'s output).  Whether a directory takes new files is tried, by creating and removing a
+    file in it: permission bits alone do not tell (root, read-only mounts, ``/proc``).
+
+    Raises
+    ------
+    InputError
+        ``option: got 'value', expected a writable location (reason)``.
+    """
+    given = str(path) if value is None else str(value)
+    p = Path(path)
+
+    def refuse(reason: str):
+        raise InputError(option, given, f"a writable location ({reason})")
+
+    if kind == "file" and p.is_dir():
+        refuse(f"{p} is a directory")
+    if kind != "file" and p.exists() and not p.is_dir():
+        refuse(f"{p} is a file, not a directory")
+    start = p if kind == "dir" else (p.parent if str(p.parent) else Path("."))
+    existing = next((a for a in [start, *start.parents] if a.exists()), Path("."))
+    if not existing.is_dir():
+        refuse(f"{existing} is not a directory")
+    probe = existing / f".rbh-write-test-{os.getpid()}-{os.urandom(4).hex()}"
+    try:
+        fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except OSError as exc:
+        refuse(f"cannot create a file in {existing}: {exc.strerror or exc}")
+    os.close(fd)
+    os.unlink(probe)
+    declare(p, option, given)
+    return p
+
+
+def make_parents(path: str | os.PathLike) -> None:
+    """Create the missing parent directories of the output file ``path``.
+
+    Inside a :func:`transaction` they are removed again if the command fails and they stay empty.
+    A failure is the one-line :func:`write_error` of ``path``.
+    """
+    parent = Path(path).parent
+    missing = [p for p in [parent, *parent.parents] if not p.exists()]
+    if not missing:
+        return
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise write_error(path, exc) from None
+    if _STACK:
+        _STACK[-1].dirs.extend(reversed(missing))
 
 
 def check_memory(nbytes: float, field: str, value: object, what: str) -> None:

@@ -243,10 +243,8 @@ def _umask() -> int:
 def atomic_write(path: str | os.PathLike, data: str | bytes) -> Path:
     """Write ``data`` to ``path`` atomically (temporary file + rename), with the usual permissions."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     mode = "wb" if isinstance(data, bytes) else "w"
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes the file private; the result is an ordinary file
+    fd, tmp = _temporary(path)
     try:
         with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8", "newline": ""})) as fh:
             fh.write(data)
@@ -264,10 +262,31 @@ def atomic_write(path: str | os.PathLike, data: str | bytes) -> Path:
     return path
 
 
-def _write_error(path: Path, exc: OSError):
-    from .errors import InputError
+def _temporary(path: Path) -> tuple[int, str]:
+    """A new temporary sibling of ``path`` (its missing parents made): (descriptor, name).
 
-    return InputError(str(path), "(output)", f"a file that can be written ({exc.strerror or exc})")
+    A failure is one line naming the option and the location the user gave (:func:`rbh.outputs.write_error`).
+    """
+    from .outputs import make_parents
+
+    make_parents(path)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise _write_error(path, exc) from None
+    try:
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes the file private; the result is an ordinary file
+    except OSError as exc:
+        os.close(fd)
+        Path(tmp).unlink(missing_ok=True)
+        raise _write_error(path, exc) from None
+    return fd, tmp
+
+
+def _write_error(path: Path, exc: OSError):
+    from .outputs import write_error
+
+    return write_error(path, exc)
 
 
 def write_csv_columns(
@@ -278,9 +297,7 @@ def write_csv_columns(
     Atomic like :func:`atomic_write`; floats in full precision (17 significant digits).
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.chmod(tmp, 0o666 & ~_umask())
+    fd, tmp = _temporary(path)
     n = len(columns[0]) if columns else 0
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:

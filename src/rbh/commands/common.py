@@ -62,22 +62,29 @@ def show_notes() -> None:
         sys.stderr.write(f"rbh: note: {text}\n")
 
 
-def check_output_path(value: str | None, option: str, suffixes: tuple[str, ...]) -> Path | None:
-    """Validate an output file option before any work is done (no partial output on error)."""
+def check_output_path(
+    value: str | None, option: str, suffixes: tuple[str, ...] = (), kind: str = "file"
+) -> Path | None:
+    """Validate an output option before any work is done (no partial output, no late error).
+
+    The one check of every command's output options (``--csv``, ``--plot``, ``--out``, ``--save`` ...):
+    the name's suffix, then the location (:func:`rbh.outputs.check_writable`: the directory exists or
+    can be made, and takes new files; ``kind`` ``"file"``, ``"dir"`` or ``"replaced-dir"``).  A write
+    that still fails later is reported under ``option`` and ``value`` as well, never under a temporary's name.
+
+    Raises
+    ------
+    InputError
+        ``--csv: got '/proc/x.csv', expected a writable location (<reason>)``, or the suffixes expected.
+    """
+    from ..outputs import check_writable
+
     if value is None:
         return None
     path = Path(value)
     if suffixes and path.suffix.lower() not in suffixes:
         raise InputError(option, value, "a file name ending in " + " or ".join(suffixes))
-    parent = path.parent if str(path.parent) else Path(".")
-    if parent.exists() and not parent.is_dir():
-        raise InputError(option, value, f"a path in a directory ({parent} is not a directory)")
-    if path.is_dir():
-        raise InputError(option, value, "a file name, not a directory")
-    existing = next((p for p in [parent, *parent.parents] if p.exists()), Path("."))
-    if not os.access(existing, os.W_OK):
-        raise InputError(option, value, f"a file in a writable directory ({existing} is not writable)")
-    return path
+    return check_writable(path, option, value, kind)
 
 
 def output_dir(value: str | os.PathLike, option: str = "--out") -> Path:

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
-
 from ..errors import InputError
-from .common import add_config_arguments, machine_from_args
+from .common import add_config_arguments, check_output_path, machine_from_args
 
 REPORT_FILE = "report.html"
 
@@ -31,9 +29,7 @@ def run(args) -> int:
     from ..htmlreport import ReportContext, render_report
     from ..results import atomic_write
 
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise InputError("--out", args.out, "a directory (a file of that name exists)")
+    out = check_output_path(args.out, "--out", kind="dir")
     target = out / REPORT_FILE
     if target.is_dir():
         raise InputError("--out", args.out, f"a directory whose {REPORT_FILE} is not a directory")

@@ -12,7 +12,6 @@ Writes ``DIR/time.csv`` (``t`` [s], ``force`` [N], ``a_<dof>`` [m/s^2]),
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 
@@ -23,7 +22,7 @@ from ..identify.parameters import Parameterisation
 from ..results import atomic_write, jsonable, units_map
 from ..testrig import EXCITATIONS, simulate_test
 from ..units import parse_quantity
-from .common import add_config_arguments, emit, machine_from_args, output_dir
+from .common import add_config_arguments, check_output_path, emit, machine_from_args, output_dir
 
 FILES = ("time.csv", "time.uff", "exact_frf.csv", "truth.json")
 
@@ -76,9 +75,7 @@ def parse_band(text: str, option: str) -> tuple[float, float]:
 
 
 def run(args) -> int:
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise InputError("--out", args.out, "a directory (a file of that name exists)")
+    out = check_output_path(args.out, "--out", kind="dir")
     machine = machine_from_args(args)
     fs = parse_quantity(args.fs, "--fs", "frequency", positive=True)
     duration = parse_quantity(args.duration, "--duration", "time", positive=True)

@@ -155,8 +155,7 @@ def run(args) -> int:
         target = Path(args.out)
         if target.suffix.lower() == ".zarr" and target.is_dir():
             # a Zarr store is a directory: an existing one is replaced (atomically), like a file
-            check_output_path(str(target.with_suffix(".nc")), "--out", (".nc",))
-            out_path = target
+            out_path = check_output_path(args.out, "--out", (".zarr",), kind="replaced-dir")
         else:
             out_path = check_output_path(args.out, "--out", (".nc", ".zarr"))
     plot_path = check_output_path(args.plot, "--plot", (".png",))

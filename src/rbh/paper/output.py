@@ -567,28 +567,35 @@ def check_out_dir(out: str | os.PathLike, force: bool) -> Path:
                 f"{', '.join(foreign[:3])}{' ...' if len(foreign) > 3 else ''}; "
                 "`force` replaces nothing else)",
             )
-    existing = next((p for p in [out, *out.parents] if p.exists()), Path("."))
-    if not os.access(existing, os.W_OK):
-        raise InputError("out", given, f"a directory that can be written ({existing} is not writable)")
+    from ..outputs import check_writable
+
+    # replaced as a whole by a temporary sibling: the parent must take new files (tried, not read off the mode)
+    check_writable(out, "out", given, kind="replaced-dir")
     return out
 
 
 def write_outputs(files: dict[str, bytes], out: str | os.PathLike, force: bool = False) -> Path:
     """Write ``files`` into ``out`` atomically (a temporary sibling directory, renamed by :func:`rbh.outputs.commit`)."""
-    from ..outputs import commit, make_dir
+    from ..outputs import commit, make_parents, write_error
 
     out = check_out_dir(out, force)
-    make_dir(out.parent, "out")  # removed again if the command fails and it stays empty
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    make_parents(out)  # removed again if the command fails and they stay empty
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    except OSError as exc:  # named by the user's path, not by the temporary
+        raise write_error(out, exc) from None
     umask = os.umask(0)
     os.umask(umask)
-    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; the result is an ordinary directory
     try:
+        os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; the result is an ordinary directory
         for name, data in files.items():
             (tmp / name).write_bytes(data)
         (tmp / MARKER).write_text(
             "written by rbh paper; a re-run of rbh paper replaces this directory\n", encoding="utf-8"
         )
+    except OSError as exc:  # a full disk while writing
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise write_error(out, exc) from None
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

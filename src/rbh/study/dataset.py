@@ -117,8 +117,13 @@ def write_dataset(ds, path) -> Path:
     suffix = path.suffix.lower()
     if suffix not in (".nc", ".zarr"):
         raise InputError("out", str(path), "a file name ending in .nc (netCDF) or .zarr (Zarr store)")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmpdir = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    from ..outputs import make_parents, write_error
+
+    make_parents(path)
+    try:
+        tmpdir = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    except OSError as exc:  # named by the user's option and path, not by the temporary
+        raise write_error(path, exc) from None
     tmp = tmpdir / path.name
     try:
         if suffix == ".nc":
@@ -136,6 +141,8 @@ def write_dataset(ds, path) -> Path:
                 os.replace(tmp, path)
             else:
                 os.replace(tmp, path)
+    except OSError as exc:  # a full disk while writing, a rename refused
+        raise write_error(path, exc) from None
     finally:
         shutil.rmtree(tmpdir, ignore_errors=True)
     return path

@@ -134,9 +134,14 @@ def _closing_pyuff_handles():
 def _write(path: str | os.PathLike, datasets: list[dict]) -> Path:
     import pyuff
 
+    from ...outputs import make_parents, write_error
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    make_parents(path)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:  # named by the user's option and path, not by the temporary
+        raise write_error(path, exc) from None
     os.close(fd)
     os.unlink(tmp)  # pyuff opens by name; 'add' to a new file (its binary 'overwrite' truncates its own header)
     try:
@@ -148,9 +153,9 @@ def _write(path: str | os.PathLike, datasets: list[dict]) -> Path:
             with _closing_pyuff_handles():
                 uff.write_sets([units] + datasets, mode="add")
         except OSError as exc:  # a full disk, a vanished directory: one line naming the output
-            raise InputError(str(path), "UFF", f"a location that can be written ({exc.strerror or exc})") from None
+            raise write_error(path, exc) from None
         except Exception as exc:  # pyuff wraps write errors in a bare Exception
-            raise InputError(str(path), "UFF", f"a location that can be written (pyuff: {exc})") from None
+            raise write_error(path, reason=f"pyuff: {exc}") from None
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RbhWarning)  # the count we are about to correct
             _fix_binary_counts(Path(tmp))
