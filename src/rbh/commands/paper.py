@@ -24,10 +24,10 @@ def add_parser(sub):
 
 def run(args) -> int:
     from ..paper.output import FILES, check_out_dir, render, write_outputs
-    from ..paper.study import run_study
+    from ..paper.study import run_study, study_steps
 
     check_out_dir(args.out, args.force)  # refuse before any work
-    bar = Progress(6, "rbh paper", enabled=not args.quiet)
+    bar = Progress(study_steps() + 1, "rbh paper", enabled=not args.quiet)  # the study, then the rendering
     from ..plausibility import derived_inputs
 
     with derived_inputs():  # the study's cases are rbh's numbers, not bare user input

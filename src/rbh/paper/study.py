@@ -95,19 +95,36 @@ def predict(
     return rows
 
 
+def study_steps() -> int:
+    """The steps :func:`run_study` reports to its progress: one per reading, then the checks."""
+    return len(READINGS) + 1
+
+
 def run_study(base: Machine | None = None, progress: Progress | None = None) -> PaperStudy:
-    """Identify and predict under every reading, then run the checks of the paper's statements."""
+    """Identify and predict under every reading, then run the checks of the paper's statements.
+
+    The study's trial and derived cases (the bracket of layer areas searched, the bonded layers compared)
+    are rbh's, not the user's: their :class:`~rbh.errors.ValidityWarning` (an implausible trial area, a
+    law's approximation) are not shown.  Those about ``base`` came when it was loaded.  ``progress``
+    receives :func:`study_steps` steps.
+    """
+    import warnings
+
+    from ..errors import ValidityWarning
+
     base = base or load_machine("paper")
     table, meta = paper_table()
-    bar = progress or Progress(len(READINGS) + 1, "rbh paper", enabled=False)
+    bar = progress or Progress(study_steps(), "rbh paper", enabled=False)
     results = []
-    for reading in READINGS:
-        ident = identify(base, table, reading)
-        if reading.to_si is None:  # the scale was identified: the reading carries it from here on
-            reading = dataclasses.replace(reading, to_si=ident.to_si)
-        results.append(ReadingResult(reading, ident, predict(base, table, ident, reading)))
-        bar.update(message=f"reading '{reading.key}' identified and predicted")
-    checks = _checks(base, table, results)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ValidityWarning)  # about rbh's own trial cases, not the user's input
+        for reading in READINGS:
+            ident = identify(base, table, reading)
+            if reading.to_si is None:  # the scale was identified: the reading carries it from here on
+                reading = dataclasses.replace(reading, to_si=ident.to_si)
+            results.append(ReadingResult(reading, ident, predict(base, table, ident, reading)))
+            bar.update(message=f"reading '{reading.key}' identified and predicted")
+        checks = _checks(base, table, results)
     bar.update(message="checks of the paper's statements")
     return PaperStudy(base, table, meta, results, checks)
 
