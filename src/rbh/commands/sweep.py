@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 from ..errors import InputError
 from .common import add_config_arguments, add_deprecated_option, check_output_path, emit
@@ -168,6 +169,14 @@ def run(args) -> int:
         p = plan(
             args.config, _vary(args.vary), outputs, args.combine, _pairs(args.pair), None, overrides, speeds, operating
         )
+        from ..study.chunk import why_design_by_design
+
+        why = why_design_by_design(p)
+        if why is not None:  # said once, before the (slower) work starts
+            sys.stderr.write(
+                f"rbh: note: sweep: the {p.size} designs are built and solved one at a time "
+                f"(not vectorised): {why}\n"
+            )
         with client_for(args.workers, args.scheduler, scheduler_file=args.scheduler_file) as client:
             ds = to_dataset(p, run_plan(p, args.chunk or CHUNK, client))
     except InputError as exc:

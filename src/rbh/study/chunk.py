@@ -21,15 +21,88 @@ import numpy as np
 from ..errors import InputError
 from .plan import SweepPlan
 
-__all__ = ["allocate", "evaluate_chunk"]
+__all__ = ["WarningTally", "allocate", "evaluate_chunk", "evaluate_chunk_tallied", "why_design_by_design"]
 
 
-def evaluate_chunk(p: SweepPlan, start: int, stop: int, into: dict | None = None) -> dict[str, np.ndarray]:
+def why_design_by_design(p: SweepPlan) -> str | None:
+    """Why the plan's designs are built and solved one at a time (one line), or None when they are vectorised.
+
+    The same decision as :func:`evaluate_chunk`'s, taken on the base before any design is evaluated.
+    """
+    from .variants import builder_for
+    from .variants.builder import ArrayBuilder
+
+    arrays = builder_for(p)
+    if arrays is None:
+        machine, _ = p.description.machine_and_system()
+        return ArrayBuilder.reason(machine, p.keys) or "the varied keys are not vectorised for this configuration"
+    if "static" in p.outputs and not arrays.covers(p.link_checks):
+        return "a static check of the links is not evaluated over arrays of designs"
+    system = arrays.system
+    if "unbalance" in p.outputs and system.is_constant and np.iscomplexobj(system.constant_matrices()[2]):
+        return "a hysteretic (complex) stiffness with the unbalance output"
+    return None
+
+
+#: "N warnings like this one in M designs: text" (the array builders' count) or this module's former wording
+_COUNTED = re.compile(r"(\d+) warnings like this one in (?:\d+ designs|designs \d+\.\.\d+): (.*)", re.S)
+
+
+class WarningTally:
+    """The warnings of a sweep's designs counted by kind (the same text with other numbers), shown once at the end.
+
+    Plain data (it pickles): a dask worker returns its chunk's tally with the results.
+    """
+
+    def __init__(self):
+        self.kinds: dict[str, list] = {}  # kind -> [category, the first text, count]
+
+    def add(self, caught) -> None:
+        """Count caught :class:`warnings.WarningMessage` objects (a count already in a text is added)."""
+        for w in caught:
+            self._add(w.category, str(w.message), 1)
+
+    def _add(self, category, text: str, count: int) -> None:
+        m = _COUNTED.fullmatch(text)
+        if m:
+            count, text = count * int(m.group(1)), m.group(2)
+        kind = re.sub(r"[-+]?\d+\.?\d*(e[-+]?\d+)?", "#", text)  # the same warning with other numbers
+        entry = self.kinds.setdefault(kind, [category, text, 0])
+        entry[2] += count
+
+    def merge(self, other: "WarningTally") -> None:
+        for category, text, count in other.kinds.values():
+            self._add(category, text, count)
+
+    def emit(self, N: int, stacklevel: int | None = None) -> None:
+        """Warn once per kind: its first text, with the count over the ``N`` designs when it came more than once."""
+        from ..errors import user_stacklevel
+
+        level = user_stacklevel() if stacklevel is None else stacklevel
+        for category, text, count in self.kinds.values():
+            warnings.warn(
+                f"{count} warnings like this one in {N} designs: {text}" if count > 1 else text,
+                category,
+                stacklevel=level,
+            )
+
+
+def evaluate_chunk_tallied(p: SweepPlan, start: int, stop: int) -> tuple[dict[str, np.ndarray], WarningTally]:
+    """:func:`evaluate_chunk` returning its warnings, counted, instead of showing them (a dask worker's task)."""
+    tally = WarningTally()
+    return evaluate_chunk(p, start, stop, tally=tally), tally
+
+
+def evaluate_chunk(
+    p: SweepPlan, start: int, stop: int, into: dict | None = None, tally: WarningTally | None = None
+) -> dict[str, np.ndarray]:
     """Evaluate designs ``start .. stop - 1`` of a plan: arrays with the design axis first.
 
     The same function runs serially and on dask workers; its arguments are
     plain data.  ``into``: arrays of the whole plan (:func:`allocate`) whose
     rows start..stop-1 receive the results (the returned arrays are views).
+    ``tally``: the warnings are counted into it (to be shown once for the
+    whole sweep); without it they are shown at the end of the chunk, once per kind.
     """
     from .variants import builder_for, design_values
 
@@ -63,7 +136,12 @@ def evaluate_chunk(p: SweepPlan, start: int, stop: int, into: dict | None = None
                 _static_arrays(p, arrays, K, links, out)
         else:
             _one_by_one(p, start, stop, out)
-    _summarise_warnings(caught, N, start)
+    if tally is not None:
+        tally.add(caught)
+    else:
+        own = WarningTally()
+        own.add(caught)
+        own.emit(N, stacklevel=3)  # the caller of evaluate_chunk
     return out
 
 
@@ -245,24 +323,6 @@ def _variant_builder(p: SweepPlan):
         return p.description.machine_and_system
     d = p.description
     return VariantBuilder(d.raw, section, d.source, None if d.base_dir is None else Path(d.base_dir))
-
-
-def _summarise_warnings(caught, N: int, start: int) -> None:
-    by_kind: dict[str, list] = {}
-    for w in caught:
-        text = str(w.message)
-        head = re.sub(r"[-+]?\d+\.?\d*(e[-+]?\d+)?", "#", text)  # the same warning with other numbers
-        by_kind.setdefault(head, []).append((w.category, text))
-    for items in by_kind.values():
-        category, text = items[0]
-        if len(items) == 1:
-            warnings.warn(text, category, stacklevel=3)
-        else:
-            warnings.warn(
-                f"{len(items)} warnings like this one in designs {start}..{start + N - 1}: {text}",
-                category,
-                stacklevel=3,
-            )
 
 
 def _iterated_modes(p: SweepPlan, systems, idx, out: dict) -> np.ndarray:

@@ -68,6 +68,14 @@ CHUNK = 2000
 #: Largest working memory (bytes) of one chunk's frequency arrays; longer grids get fewer designs per chunk.
 CHUNK_BYTES = 256 * 2**20
 
+#: Designs built one at a time (:func:`rbh.study.chunk.why_design_by_design`) are evaluated in batches of about
+#: this many seconds, so that progress is shown every few seconds: the first batch has :data:`FIRST_BATCH`
+#: designs, the next ones are sized from the rate measured so far.  On a cluster their chunks have at most
+#: :data:`SLOW_CHUNK` designs.
+BATCH_SECONDS = 1.0
+FIRST_BATCH = 4
+SLOW_CHUNK = 64
+
 
 def chunk_bytes_per_design(p: SweepPlan) -> int:
     """Estimated working memory of one design in a chunk, bytes (before anything is allocated).
@@ -164,12 +172,41 @@ def sweep(
     return to_dataset(p, run(p, chunk_size, client, progress))
 
 
+def batch_size(done: int, seconds: float, target: float = BATCH_SECONDS, cap: int = CHUNK) -> int:
+    """Designs in the next batch of a design-by-design sweep: ``done`` designs took ``seconds``; about ``target`` s."""
+    if done <= 0:
+        return max(1, min(cap, FIRST_BATCH))
+    rate = done / max(seconds, 1e-9)
+    return int(max(1, min(cap, rate * target)))
+
+
+def _batches(a: int, b: int):
+    """(start, stop) of batches covering designs a..b-1, each sized from the time the ones before took."""
+    import time
+
+    start, done, seconds = a, 0, 0.0
+    while start < b:
+        stop = min(b, start + batch_size(done, seconds, cap=b - a))
+        t0 = time.perf_counter()
+        yield start, stop
+        seconds += time.perf_counter() - t0
+        done += stop - start
+        start = stop
+
+
 def run(p: SweepPlan, chunk_size: int = CHUNK, client=None, progress: bool | None = None, label: str = "sweep") -> dict:
-    """Evaluate every chunk of a plan (here, or on a dask client) and merge them in order."""
+    """Evaluate every chunk of a plan (here, or on a dask client) and merge them in order.
+
+    Designs built one at a time go in small batches (progress every :data:`BATCH_SECONDS` or so); the
+    warnings of all chunks are shown once at the end, per kind, with their count over the whole sweep.
+    """
     from ..progress import Progress
+    from .chunk import WarningTally, evaluate_chunk_tallied, why_design_by_design
 
     parts_idx = chunks(p, chunk_size)
+    one_by_one = why_design_by_design(p) is not None
     bar = Progress(p.size, label, progress)
+    tally = WarningTally()
     if client is None:
         from .chunk import allocate
 
@@ -182,17 +219,23 @@ def run(p: SweepPlan, chunk_size: int = CHUNK, client=None, progress: bool | Non
         # the varied keys' numbers are rbh's here; the user's bare ones were noted by the plan's first variant
         with derived_inputs(p.keys):
             for a, b in parts_idx:
-                parts.append(evaluate_chunk(p, a, b, into=whole))
-                bar.update(b - a, "designs")
-        bar.done(f"{p.size} designs")
+                for a2, b2 in _batches(a, b) if one_by_one else [(a, b)]:
+                    parts.append(evaluate_chunk(p, a2, b2, into=whole, tally=tally))
+                    bar.update(b2 - a2, "designs")
         from .variants import forget
 
         forget()
         rest = merge(p, [{k: v for k, v in part.items() if k not in whole} for part in parts])
-        return {**whole, **rest}
+        result = {**whole, **rest}
     else:
         from .cluster import map_chunks
 
-        parts = map_chunks(client, evaluate_chunk, p, parts_idx, bar)
+        if one_by_one:  # each task a few seconds, so that progress moves
+            parts_idx = [(c, min(b, c + SLOW_CHUNK)) for a, b in parts_idx for c in range(a, b, SLOW_CHUNK)]
+        done = map_chunks(client, evaluate_chunk_tallied, p, parts_idx, bar)
+        for _, part_tally in done:
+            tally.merge(part_tally)
+        result = merge(p, [part for part, _ in done])
     bar.done(f"{p.size} designs")
-    return merge(p, parts)
+    tally.emit(p.size)
+    return result
