@@ -69,9 +69,22 @@ def frequency_grid(fmin: float, fmax: float, df: float, field_prefix: str = "frf
     if npts > 2_000_000:  # memory: a frequency-dependent model holds (n_f, n, n) complex arrays
         raise InputError(f"{field_prefix}df", df, f"a step giving at most 2e6 points (gives {npts})")
     f = fmin + df * np.arange(npts)
+    # fmin + k df rounded to the decimals of fmin and df: 0.3, not 0.30000000000000004 (the double nearest
+    # the decimal grid the user wrote; the change is below one unit in the last place)
+    decimals = max(_decimals(fmin), _decimals(df))
+    if decimals is not None and decimals <= 12 and (fmax + df) * 10.0**decimals < 2.0**52:
+        f = np.round(f, decimals)
     if f[-1] < fmax - 1e-9 * df:
         f = np.append(f, fmax)
     return f
+
+
+def _decimals(x: float) -> int | None:
+    """Decimal places of the shortest repr of ``x`` (0.1 -> 1, 2.5e-3 -> 4, 200.0 -> 0); None if not finite."""
+    import decimal
+
+    exponent = decimal.Decimal(repr(float(x))).normalize().as_tuple().exponent
+    return None if not isinstance(exponent, int) else max(0, -exponent)
 
 
 def _as_list(names) -> list[str]:
