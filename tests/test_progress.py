@@ -50,4 +50,3 @@ def test_paper_counts_its_steps_and_prints_no_warning(cli, tmp_path, monkeypatch
     assert counts and all(k <= n and pct <= 100 for k, n, pct in counts), counts
     assert counts[-1][0] == counts[-1][1], "the last step is the total"
     assert (tmp_path / "p" / "report.md").is_file()
-

@@ -200,9 +200,7 @@ def write_error(path: str | os.PathLike, exc: BaseException | None = None, reaso
     return InputError(option, value, f"a writable location ({where}{reason})")
 
 
-def check_writable(
-    path: str | os.PathLike, option: str, value: str | None = None, kind: str = "file"
-) -> Path:
+def check_writable(path: str | os.PathLike, option: str, value: str | None = None, kind: str = "file") -> Path:
     """Refuse, before any work, an output location that cannot be written; declare it (:func:`declare`).
 
     ``kind``: ``"file"`` -- a file, written to a temporary sibling and renamed onto ``path`` (so its

@@ -174,8 +174,7 @@ def run(args) -> int:
         why = why_design_by_design(p)
         if why is not None:  # said once, before the (slower) work starts
             sys.stderr.write(
-                f"rbh: note: sweep: the {p.size} designs are built and solved one at a time "
-                f"(not vectorised): {why}\n"
+                f"rbh: note: sweep: the {p.size} designs are built and solved one at a time (not vectorised): {why}\n"
             )
         with client_for(args.workers, args.scheduler, scheduler_file=args.scheduler_file) as client:
             ds = to_dataset(p, run_plan(p, args.chunk or CHUNK, client))
