@@ -7,6 +7,7 @@ import re
 
 import pytest
 
+from conftest import EXAMPLES
 from rbh.progress import Progress
 
 COUNT = re.compile(r": (\d+)/(\d+) \((\d+) %\)")
@@ -50,3 +51,21 @@ def test_paper_counts_its_steps_and_prints_no_warning(cli, tmp_path, monkeypatch
     assert counts and all(k <= n and pct <= 100 for k, n, pct in counts), counts
     assert counts[-1][0] == counts[-1][1], "the last step is the total"
     assert (tmp_path / "p" / "report.md").is_file()
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["nonlinear-modes", EXAMPLES / "hbm_forced_clearance.toml", "--points", "6"],
+        ["sweep", "paper", "--vary", "support.thickness=1 mm:3 mm:7", "--chunk", "3"],
+        ["sweep", EXAMPLES / "paper_running.toml", "--vary", "support.thickness=2 mm:3 mm:9"],  # design by design
+    ],
+    ids=["nonlinear-modes", "sweep-vectorised", "sweep-design-by-design"],
+)
+def test_commands_with_a_total_never_pass_it(cli, monkeypatch, args):
+    monkeypatch.setenv("RBH_PROGRESS", "1")
+    monkeypatch.setenv("RBH_PROGRESS_STRICT", "1")
+    r = cli(*args)
+    assert r.returncode == 0, r.stderr[-3000:]
+    counts = _counts(r.stderr)
+    assert counts and all(k <= n for k, n, _ in counts) and counts[-1][0] == counts[-1][1], counts
