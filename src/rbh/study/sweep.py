@@ -24,7 +24,10 @@ The pieces, one module each:
 * this module — chunking, the serial or dask run, :func:`sweep`.
 
 Work is done in chunks of designs: the serial run loops over them, a dask
-cluster maps the same function over them (:mod:`rbh.study.cluster`).  A
+cluster maps the same function over them (:mod:`rbh.study.cluster`).
+Designs built one at a time go in batches of about :data:`BATCH_SECONDS`
+(small chunks on a cluster), so that progress moves; the warnings of all
+chunks are shown once at the end, per kind, with their count.  A
 chunk receives only plain data: the raw config dict, its source and base
 directory, and the list of overrides.
 
