@@ -92,7 +92,7 @@ def read_matrix(
         if not required and not any(per.values()):
             return None
         missing = base + ("x" if not per["x"] else "y")
-        raise InputError(fields.name(missing), None, f"a value: give {base!r} (isotropic) or both {base}x and {base}y")
+        raise fields.missing(missing, f"a value: give {base!r} (isotropic) or both {base}x and {base}y")
     # a stiffness must be > 0 on the diagonal (a damping >= 0); cross terms may have any sign
     positive = dimension == "stiffness"
     entries: dict[tuple[int, int], object] = {}

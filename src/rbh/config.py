@@ -28,7 +28,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from .errors import InputError, ModelWarning
+from .errors import MISSING, InputError, ModelWarning
 from .frfdata import KINDS
 from .bearing import BEARING_MODELS
 from .components import REGISTRY
@@ -70,7 +70,18 @@ EXTRA_SECTIONS: dict[str, str] = {
 
 REGISTRY.adopt("section", EXTRA_SECTIONS)
 
+# The keys each table accepts under any type or model, read off the validating code by the schema (an
+# application of this reader, hence late-bound): a key outside them is reported before a required key's absence.
+REGISTRY.register("schema", "accepted_keys", "rbh.schema:accepted_keys")
+
+
+def _accepted_keys(path: str):
+    return REGISTRY.resolve("schema", "accepted_keys")(path)
+
 FRF_KINDS = tuple(KINDS)
+
+#: The sections :func:`machine_from_dict` reads itself (the further ones: :data:`EXTRA_SECTIONS`).
+TOP_SECTIONS = ("model", "masses", "bearing", "support", "load", "forcing", "frf")
 
 
 def resolve_config(arg: str | Path) -> tuple[str, Path | None]:
@@ -215,7 +226,16 @@ def _build(raw, section: str, make):
 
 def _machine_and_system(raw, overrides, source, base_dir):
     raw = _apply_overrides(raw, overrides)
-    top = Fields(raw, "", base_dir)
+    top = Fields(raw, "", base_dir, _accepted_keys)
+    if not raw:
+        raise InputError(
+            "config",
+            MISSING if source == "python" else source,
+            "a configuration with at least the sections [masses], [bearing] and [support] (it has none; "
+            "every built-in example is a complete one to start from)",
+        )
+    # the top level's sections are known up front: a misspelt one is reported before the absence it causes
+    top.refuse_unknown(TOP_SECTIONS + tuple(EXTRA_SECTIONS))
 
     model = top.sub("model", {})
     name = model.string("name", "unnamed")
@@ -254,7 +274,7 @@ def _machine_and_system(raw, overrides, source, base_dir):
     if not isinstance(entries, list):
         raise InputError("forcing", entries, "an array of tables [[forcing]] with dof, amplitude, phase")
     for j, entry in enumerate(entries):
-        f = Fields(entry, f"forcing.{j}", base_dir)
+        f = Fields(entry, f"forcing.{j}", base_dir, _accepted_keys)
         forcing.append(
             Harmonic(
                 f.string("dof"), f.quantity("amplitude", "force", nonnegative=True), f.quantity("phase", "angle", 0.0)

@@ -30,6 +30,7 @@ import sys
 __all__ = [
     "DataWarning",
     "InputError",
+    "MISSING",
     "ModelWarning",
     "NumericalWarning",
     "RbhWarning",
@@ -45,6 +46,20 @@ _ECHO.maxlevel = 3
 _ECHO.maxlist = _ECHO.maxtuple = _ECHO.maxdict = 12
 
 
+class _Missing:
+    """The value of a field the user did not give (a required key or section that is absent)."""
+
+    def __repr__(self):
+        return "MISSING"
+
+    def __reduce__(self):  # one object, also across processes (a sweep's workers)
+        return "MISSING"
+
+
+#: The ``value`` of an :class:`InputError` about a field that is absent: it reads "missing", not "got None".
+MISSING = _Missing()
+
+
 class InputError(ValueError):
     """Bad input: a field, the value given and what was expected.
 
@@ -53,7 +68,8 @@ class InputError(ValueError):
     field : str
         Dotted name of the offending entry, e.g. ``"support.thickness"``.
     value : object
-        The value that was given.
+        The value that was given, or :data:`MISSING` for a required field that is absent (the message
+        then says ``field: missing, expected ...``).
     expected : str
         What would have been accepted, e.g. ``"a length > 0 (e.g. '2 mm')"``.
     """
@@ -63,7 +79,8 @@ class InputError(ValueError):
         self.value = value
         self.expected = expected
         field = _ECHO.repr(field)[1:-1] if len(str(field)) > 200 else field
-        super().__init__(f"{field}: got {_ECHO.repr(value)}, expected {expected}")
+        got = "missing" if value is MISSING else f"got {_ECHO.repr(value)}"
+        super().__init__(f"{field}: {got}, expected {expected}")
 
 
 #: rbh's own source files start with this (the directory of this package)

@@ -18,7 +18,19 @@ import warnings
 from .errors import ValidityWarning
 from .units import DIMENSIONS
 
-__all__ = ["PLAUSIBLE", "bare_si_notes", "check", "derived_inputs", "forget_bare_numbers", "remember_bare_numbers"]
+__all__ = [
+    "PLAUSIBLE",
+    "SPEED_FACTOR_LIMIT",
+    "SPEED_LIMIT_RPM",
+    "bare_si_notes",
+    "check",
+    "check_speed",
+    "derived_inputs",
+    "forget_bare_numbers",
+    "remember_bare_numbers",
+    "remember_bare_speed",
+    "speed_limit",
+]
 
 _bare: dict[str, str] = {}  # field -> "field = 4 → 4 m", in the order first seen (bounded by the schema's keys)
 _shown: set[str] = set()
@@ -49,11 +61,28 @@ def remember_bare_numbers(seen: dict) -> None:
         values = given if isinstance(given, list) else [given]
         if not all(_is_bare(v) for v in values):
             continue
+        if _is_speed(field, dimension):
+            remember_bare_speed(field, f"= {given}", [si])
+            continue
         unit = _unit_text(DIMENSIONS[dimension])
         if isinstance(given, list):
             _bare[field] = f"{field} = [{', '.join(map(str, given))}] → [{', '.join(f'{v:g}' for v in si)}] {unit}"
         else:
             _bare[field] = f"{field} = {given} → {si:g} {unit}"
+
+
+def remember_bare_speed(field: str, given: str, speeds_hz) -> None:
+    """Note a shaft speed (or a range ``LOW:HIGH``) given as bare numbers: they are rev/s (= Hz), not rpm.
+
+    ``field`` is the parameter (or, from the command line, the option) that took ``given``; ``speeds_hz``
+    its values in rev/s.
+    """
+    if field in _bare:
+        return
+    values = [float(v) for v in speeds_hz]
+    hz = ":".join(f"{v:g}" for v in values)
+    rpm = ":".join(f"{60 * v:g}" for v in values)
+    _bare[field] = f"{field} {given} → {hz} rev/s = {hz} Hz ({rpm} rpm)"
 
 
 @contextlib.contextmanager
@@ -71,6 +100,11 @@ def derived_inputs(fields=None):
         for field in set(_bare) - before:
             if fields is None or field in fields:
                 del _bare[field]
+
+
+def _is_speed(field: str, dimension: str) -> bool:
+    """A shaft speed of the configuration (``nonlinear.speed``, ``unbalance.service_speed``): rev/s."""
+    return dimension == "frequency" and field.rsplit(".", 1)[-1].endswith("speed")
 
 
 def _is_bare(v) -> bool:
@@ -113,6 +147,50 @@ def _warn(text: str) -> None:
     warnings.warn(f"implausible value: {text}", ValidityWarning, stacklevel=3)
 
 
+#: the largest speed factor n·d_m (shaft speed in rpm times the bearing's pitch diameter in mm) of rolling
+#: bearings in service: oil-jet-lubricated high-speed ball bearings (machine-tool spindles, aero-engine main
+#: shafts) reach about 2-3 million; grease-lubricated catalogue bearings stay below about 0.5 million
+SPEED_FACTOR_LIMIT = 3e6
+#: the bound of a shaft speed when the bearing's size is not known (a linear bearing): few machines on rolling
+#: bearings and elastomer supports turn faster than 100 000 rpm
+SPEED_LIMIT_RPM = 1e5
+
+
+def speed_limit(machine=None) -> tuple[float, str]:
+    """The highest plausible shaft speed (rev/s) of ``machine``'s bearing and why.
+
+    From the pitch diameter d_m of a bearing with rolling geometry: n·d_m = :data:`SPEED_FACTOR_LIMIT`
+    rpm·mm; else :data:`SPEED_LIMIT_RPM`.
+    """
+    rolling = getattr(getattr(machine, "bearing", None), "rolling", None)
+    dm = getattr(rolling, "pitch_diameter", None)
+    if dm is not None and dm > 0:
+        rpm = SPEED_FACTOR_LIMIT / (dm * 1e3)
+        return rpm / 60.0, (
+            f"a speed factor n·d_m of {SPEED_FACTOR_LIMIT:.0e} rpm·mm on the bearing's pitch diameter "
+            f"{dm * 1e3:g} mm, the top of oil-jet-lubricated high-speed rolling bearings"
+        ).replace("e+0", "e")
+    return SPEED_LIMIT_RPM / 60.0, (
+        "few machines on rolling bearings and elastomer supports turn faster; the bearing's size, which would "
+        "give its own bound, is not known"
+    )
+
+
+def check_speed(field: str, speed_hz, machine=None) -> None:
+    """Warn (:class:`rbh.errors.ValidityWarning`) if a shaft speed ``field`` (rev/s; a number or several) lies
+    above :func:`speed_limit` of ``machine``: more likely a unit slip (rpm read as rev/s) than a design."""
+    values = [float(v) for v in (speed_hz if isinstance(speed_hz, (list, tuple)) else [speed_hz])]
+    top = max(values, default=0.0)
+    limit, why = speed_limit(machine)
+    if top > limit:
+        warnings.warn(
+            f"implausible value: {field} reaches {top:g} rev/s = {60 * top:g} rpm, above {60 * limit:.0f} rpm "
+            f"({why}); a unit slip? a bare number is rev/s (Hz), not rpm",
+            ValidityWarning,
+            stacklevel=2,
+        )
+
+
 def check(seen: dict, machine) -> None:
     """Warn about values of ``seen`` outside :data:`PLAUSIBLE` and sizes that contradict each other.
 
@@ -132,6 +210,16 @@ def check(seen: dict, machine) -> None:
                 f"{field} = {value:g} {_unit_text(DIMENSIONS[dimension])} is outside the plausible range "
                 f"({what}; a unit slip? bare numbers are SI)"
             )
+    for field, (given, value, dimension) in seen.items():
+        # a bare angle is radians: 90 is 90 rad (14 turns), not 90 degrees
+        if dimension == "angle" and _is_bare(given) and abs(value) > 2 * math.pi:
+            _warn(
+                f"{field} = {given} is read in radians ({value:g} rad = {math.degrees(value):g} deg, more than "
+                f"a turn); write '{given} deg' for degrees"
+            )
+    for field, value in si.items():
+        if _is_speed(field, seen[field][2]):
+            check_speed(field, value, machine)
     t = si.get("support.thickness")
     if t is not None:
         sizes = {

@@ -24,10 +24,11 @@ from importlib import resources
 from typing import Any
 
 from .errors import InputError
-from .fields import MISSING, recording
+from .fields import CONFIG_KEY as _FIELDS_CONFIG_KEY
+from .fields import MISSING, probing, recording, uncollected
 from .units import DIMENSIONS, _EXAMPLES
 
-__all__ = ["Key", "collect", "render_markdown"]
+__all__ = ["Key", "accepted_keys", "collect", "render_markdown"]
 
 _TYPED = ("quantity", "quantity_list", "number", "choice", "string", "boolean", "file", "table")
 _MAX_RUNS = 400  # bound on validations per collect(); each is milliseconds
@@ -183,7 +184,7 @@ def _validate(raw: dict, rec: _Recorder) -> None:
                 machine_from_dict(raw)
             return
         except InputError as exc:
-            if not str(exc.expected).startswith("a value"):  # only a missing key can be filled
+            if exc.value is not MISSING:  # only a missing key can be filled
                 return
             section, _, key = exc.field.rpartition(".")
             k = rec.keys.get((_section_name(section), key))
@@ -200,6 +201,48 @@ def _validate(raw: dict, rec: _Recorder) -> None:
 
 def collect() -> dict[tuple[str, str], Key]:
     """Every (section, key) the validating code reads, with what it accepts."""
+    global _collecting
+    _collecting += 1
+    try:
+        return _collect()
+    finally:
+        _collecting -= 1
+
+
+_collecting = 0  # collect() calls running: their validations' absences are what they explore
+_accepted: dict | None = None  # schema section -> every key accepted there, filled on first use
+
+
+def accepted_keys(path: str) -> frozenset | None:
+    """Every key some reader accepts in the table at ``path`` (under any type or model), or None if the
+    schema does not know the table.
+
+    The configuration reader asks this when a required key is absent (:meth:`rbh.fields.Fields.missing`):
+    a key of the table outside this set is certainly unknown, most likely the typo that made the required
+    one absent, and is reported first.  The set is :func:`collect`'s keys and the keys its validations ask
+    for with ``in`` (read only when present, e.g. ``bulk_modulus``): read off the validating code, it cannot
+    go stale.  It costs a second or two, once per process, on that error path only.
+    """
+    global _accepted
+    if _collecting:
+        return None
+    if _accepted is None:
+        from .plausibility import derived_inputs
+
+        # the validations read rbh's own examples: their numbers are not the user's (no notes, no collected
+        # fields, no warnings)
+        with warnings.catch_warnings(), uncollected(), derived_inputs(), probing() as probed:
+            warnings.simplefilter("ignore")
+            keys = set(collect())
+        keys |= {(schema_section(_section_name(p)), key) for p, key in probed}
+        table: dict = {}
+        for section, key in keys:
+            table.setdefault(section, set()).add(key)
+        _accepted = {section: frozenset(v) for section, v in table.items()}
+    return _accepted.get(schema_section(_section_name(path)))
+
+
+def _collect() -> dict[tuple[str, str], Key]:
     rec = _Recorder()
     examples = _examples()
     runs = 0
@@ -258,7 +301,7 @@ def collect() -> dict[tuple[str, str], Key]:
 
 #: the name a table-valued entry keyed by a dotted configuration key (``[uncertainty]``'s
 #: ``"support.E" = {dist = ...}``) is documented under: its key is the user's, not the schema's
-CONFIG_KEY = '"<config key>"'
+CONFIG_KEY = _FIELDS_CONFIG_KEY
 
 
 def schema_section(section: str) -> str:

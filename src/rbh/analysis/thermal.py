@@ -43,9 +43,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError, RbhWarning
+from ..errors import MISSING, InputError, RbhWarning
 from ..fields import Fields
 from ..materials import NoShift
+from ..plausibility import derived_inputs
 from ..results import Result, finish_plot, plot_axes
 from .unbalance import UnbalanceSpec, _link_motion, solve_synchronous, system_arrays, unbalance_force
 
@@ -375,7 +376,7 @@ def self_heating(
         if unbalance is None:
             raise InputError(
                 "unbalance",
-                None,
+                MISSING,
                 "an [unbalance] section (grade, eccentricity or moment) or "
                 "`amplitude` for the vibration that heats the layer",
             )
@@ -407,7 +408,8 @@ def self_heating(
         if key in cache:
             return cache[key]
         if shifts:
-            with warnings.catch_warnings():
+            # a trial temperature is rbh's number, not the user's: no bare-number note (the user's own stays)
+            with warnings.catch_warnings(), derived_inputs({"support.temperature"}):
                 warnings.simplefilter("ignore", RbhWarning)  # a trial temperature may leave the shift's range
                 m = machine.derive({"support.temperature": float(T)})
         else:

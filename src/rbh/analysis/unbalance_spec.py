@@ -12,7 +12,7 @@ import math
 import re
 from dataclasses import dataclass
 
-from ..errors import InputError
+from ..errors import MISSING, InputError
 from ..fields import Fields
 
 __all__ = ["ISO_GRADES", "UnbalanceSpec", "from_config", "parse_grade"]
@@ -84,7 +84,7 @@ class UnbalanceSpec:
         if speed is None:
             raise InputError(
                 "unbalance.service_speed",
-                None,
+                MISSING,
                 f"the maximum service speed for grade {self.label} (service_speed in [unbalance], or an operating speed range)",
             )
         return m * self.grade / (2 * math.pi * speed)
@@ -118,8 +118,6 @@ def parse_grade(value, field_name: str = "unbalance.grade") -> tuple[float, str]
 
 def from_config(fields: Fields) -> UnbalanceSpec:
     """``[unbalance]``: grade | eccentricity | moment, mass, node, phase, service_speed."""
-    from ..units import parse_speed
-
     grade = label = None
     if "grade" in fields:
         grade, label = parse_grade(fields.raw("grade"), fields.name("grade"))
@@ -135,7 +133,5 @@ def from_config(fields: Fields) -> UnbalanceSpec:
     mass = fields.quantity("mass", "mass", None, positive=True)
     node = fields.string("node", "i")
     phase = fields.quantity("phase", "angle", 0.0)
-    service = None
-    if "service_speed" in fields:
-        service = parse_speed(fields.raw("service_speed"), fields.name("service_speed"))
+    service = fields.speed("service_speed") if "service_speed" in fields else None
     return UnbalanceSpec(grade, ecc, moment, mass, node, phase, service, label)

@@ -89,4 +89,10 @@ def run(args) -> int:
     radius = parse_quantity(args.bushing_radius, "--bushing-radius", "length", positive=True)
     machine = machine_from_args(args)
     result = run_design(machine, operating, variables, constraints, objectives, speeds, args.grid, args.refine, radius)
+    from ..plausibility import check_speed
+
+    # after the analysis: a speed it refuses is one error line, not a warning before it
+    check_speed("--operating", operating[1], machine)
+    if args.speed is not None:
+        check_speed("--speed", speeds[-1], machine)
     return finish(result, args, paths)

@@ -36,13 +36,16 @@ def add_parser(sub):
 def run(args) -> int:
     from ..explore import explore_data, render_page
     from ..results import atomic_write
-    from ..units import parse_speed
+    from ..plausibility import check_speed
+    from .ranges import speed_option
 
     out = check_output_path(args.out, "--out", (".html",))
     margin = parse_margin(args.margin)
-    speed_rpm = None if args.speed is None else 60.0 * parse_speed(args.speed, "--speed", allow_zero=True)
+    speed_rpm = None if args.speed is None else 60.0 * speed_option(args.speed, "--speed", allow_zero=True)
     machine = machine_from_args(args)
     page = render_page(explore_data(machine, speed_rpm, margin))
+    if speed_rpm is not None:  # after the analysis: a speed it refuses is one error line
+        check_speed("--speed", speed_rpm / 60.0, machine)
     atomic_write(out, page)
     sys.stderr.write(f"rbh: wrote {out} (open it in a browser; it needs no network)\n")
     return 0

@@ -11,7 +11,7 @@ import re
 from ..errors import InputError
 from ..units import parse_quantity, parse_speed
 
-__all__ = ["parse_range", "parse_speed_range"]
+__all__ = ["note_speed", "parse_range", "parse_speed_range", "speed_option"]
 
 _NUMBER = re.compile(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*$")
 
@@ -44,11 +44,30 @@ SPEED_POINTS = 601
 
 
 def parse_speed_range(text, option: str, *, allow_zero: bool = False, allow_equal: bool = False) -> tuple[float, float]:
-    """``"1450:1550 rpm"`` -> (24.1667, 25.8333) rev/s."""
+    """``"1450:1550 rpm"`` -> (24.1667, 25.8333) rev/s; bare numbers (rev/s) are noted (:func:`note_speed`)."""
     expected = "a speed range LOW:HIGH, e.g. '1450:1550 rpm'"
     lo_t, hi_t = _split(text, option, expected)
     lo = parse_speed(lo_t, option, allow_zero=allow_zero)
     hi = parse_speed(hi_t, option, allow_zero=False)
     if hi < lo or (hi == lo and not allow_equal):
         raise InputError(option, text, f"LOW {'<=' if allow_equal else '<'} HIGH ({expected})")
+    note_speed(option, text, (lo, hi))
     return lo, hi
+
+
+def speed_option(text, option: str, *, allow_zero: bool = False) -> float:
+    """A shaft speed option (``"1500 rpm"``, ``"25 Hz"``) in rev/s; a bare number is rev/s and is noted."""
+    speed = parse_speed(text, option, allow_zero=allow_zero)
+    note_speed(option, text, (speed,))
+    return speed
+
+
+def note_speed(option: str, text, speeds_hz) -> None:
+    """The bare-number note of a speed option (``--speed 3000`` is 3000 rev/s, 180 000 rpm), printed with the
+    configuration's notes (:func:`rbh.plausibility.bare_si_notes`), when any of its values has no unit."""
+    from ..plausibility import remember_bare_speed
+
+    # a unit after the last value applies to all (``0:6000 rpm``): the values are bare when the last one is
+    last = str(text).replace(",", ":").rsplit(":", 1)[-1]
+    if _NUMBER.match(last):
+        remember_bare_speed(option, str(text).strip(), speeds_hz)

@@ -69,10 +69,16 @@ def add_parser(sub):
 def parse_speed_arg(text: str):
     from ..nonlinear.settings import parse_speed
 
+    from .ranges import note_speed
+
     if ":" in text:
         a, b = text.split(":", 1)
-        return (parse_speed(a.strip(), "--speed"), parse_speed(b.strip(), "--speed"))
-    return parse_speed(text.strip(), "--speed")
+        speed = (parse_speed(a.strip(), "--speed"), parse_speed(b.strip(), "--speed"))
+        note_speed("--speed", text, speed)
+        return speed
+    speed = parse_speed(text.strip(), "--speed")
+    note_speed("--speed", text, (speed,))
+    return speed
 
 
 def run(args) -> int:
@@ -91,6 +97,7 @@ def run(args) -> int:
         else None
     )
     machine = machine_from_args(args)
+    given_speed = speed
     settings = machine.extras.get("nonlinear") or NonlinearSettings()
     if speed is None:
         speed = settings.speed_hz or 0.0
@@ -100,4 +107,8 @@ def run(args) -> int:
     result = simulate(
         model, t_end, speed, forcing_frequency_hz=ff, initial=args.initial, rtol=args.rtol, method=args.method
     )
+    if given_speed is not None:  # after the analysis: a speed it refuses is one error line
+        from ..plausibility import check_speed
+
+        check_speed("--speed", list(given_speed) if isinstance(given_speed, tuple) else given_speed, machine)
     return finish(result, args, paths)

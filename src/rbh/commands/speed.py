@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from ..errors import InputError
-from ..units import parse_speed
 from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths, parse_margin
+from .ranges import speed_option
 
 
 def add_parser(sub):
@@ -32,6 +32,7 @@ def add_parser(sub):
 
 def run(args) -> int:
     from ..analysis.speed import speed_check
+    from ..plausibility import check_speed
 
     paths = output_paths(args)
     try:
@@ -39,15 +40,17 @@ def run(args) -> int:
     except ValueError:
         raise InputError("--orders", args.orders, "comma-separated numbers, e.g. 1,2") from None
     margin = parse_margin(args.margin, bare_percent=True)
+    speed = speed_option(args.speed, "--speed")
     machine = machine_from_args(args)
     fx, fy = machine.load.vector
     force_dof = "x_i" if abs(fx) > abs(fy) else "y_i"  # along Q (y for no load)
     result = speed_check(
         machine.system(),
-        parse_speed(args.speed, "--speed"),
+        speed,
         orders,
         margin,
         bearing=machine.bearing,
         force_dof=force_dof,
     )
+    check_speed("--speed", speed, machine)  # after the analysis: a speed it refuses is one error line
     return finish(result, args, paths)

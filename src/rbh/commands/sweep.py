@@ -175,6 +175,10 @@ def run(args) -> int:
         if exc.field != "speeds_hz":
             raise
         raise InputError("--speed", exc.value, exc.expected) from None  # the library's name of --speed
+    if speeds is not None:
+        from ..plausibility import check_speed
+
+        check_speed("--speed", float(speeds[-1]))  # the designs' bearings differ: the bound without a bearing size
     png = None
     if plot_path:
         from ..results import figure_png

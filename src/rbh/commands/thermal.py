@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from ..units import parse_quantity, parse_speed
+from ..units import parse_quantity
 from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths
-from .ranges import parse_speed_range
+from .ranges import parse_speed_range, speed_option
 
 
 def add_parser(sub):
@@ -35,12 +35,18 @@ def add_parser(sub):
 
 def run(args) -> int:
     from ..analysis.thermal import self_heating
+    from ..plausibility import check_speed
 
     paths = output_paths(args)
-    speed = parse_speed(args.speed, "--speed")
+    speed = speed_option(args.speed, "--speed")
     amplitude = (
         None if args.amplitude is None else parse_quantity(args.amplitude, "--amplitude", "length", positive=True)
     )
     top = None if args.operating is None else parse_speed_range(args.operating, "--operating", allow_equal=True)[1]
     machine = machine_from_args(args)
-    return finish(self_heating(machine, speed, amplitude=amplitude, operating_top_hz=top), args, paths)
+    result = self_heating(machine, speed, amplitude=amplitude, operating_top_hz=top)
+    # after the analysis: a speed it refuses is one error line, not a warning before it
+    check_speed("--speed", speed, machine)
+    if top is not None:
+        check_speed("--operating", top, machine)
+    return finish(result, args, paths)

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from ..errors import InputError
+from ..errors import MISSING, InputError
 from .common import add_config_arguments, add_output_arguments, finish, machine_from_args, output_paths
-from .ranges import SPEED_POINTS, parse_speed_range
+from .ranges import SPEED_POINTS, note_speed, parse_speed_range
 
 DEFAULT_POINTS = SPEED_POINTS
 
@@ -41,6 +41,7 @@ def run(args) -> int:
     import numpy as np
 
     from ..analysis.unbalance import MAX_POINTS, unbalance_response
+    from ..plausibility import check_speed
 
     paths = output_paths(args)
     lo, hi = parse_speed_range(args.speed, "--speed", allow_zero=True)
@@ -53,7 +54,7 @@ def run(args) -> int:
     if spec is None:
         raise InputError(
             "unbalance",
-            None,
+            MISSING,
             "an [unbalance] section with grade (e.g. 'G6.3'), eccentricity or moment (or --set unbalance.grade=G6.3)",
         )
     result = unbalance_response(
@@ -64,6 +65,10 @@ def run(args) -> int:
         masses=machine.masses,
         orbit_speeds=orbit_speeds,
     )
+    # after the analysis: a speed it refuses is one error line, not a warning before it
+    for option, speeds in (("--speed", hi), ("--operating", operating and operating[1]), ("--orbits", orbit_speeds)):
+        if speeds:
+            check_speed(option, list(speeds) if isinstance(speeds, (list, tuple)) else speeds, machine)
     return finish(result, args, paths)
 
 
@@ -83,4 +88,5 @@ def _speed_list(text: str) -> list[float]:
         except ValueError:
             pass
         out.append(parse_speed(p, "--orbits"))
+    note_speed("--orbits", text, out)
     return out

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import MISSING, InputError
 from ..progress import Progress
 from ..results import Result
 from .batch import METHODS, METRICS, Category, evaluate_designs
@@ -383,7 +383,7 @@ def run_design(
     spec = machine.extras.get("unbalance")
     if spec is None:
         raise InputError(
-            "unbalance", None, "an [unbalance] section (grade, eccentricity or moment): the excitation of the designs"
+            "unbalance", MISSING, "an [unbalance] section (grade, eccentricity or moment): the excitation of the designs"
         )
     lo, hi = operating
     if speeds_hz is None:

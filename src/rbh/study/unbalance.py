@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import MISSING, InputError
 
 __all__ = [
     "PATHS",
@@ -68,7 +68,7 @@ def check(machine, system, speeds_hz, operating):
 
     spec = machine.extras.get("unbalance")
     if spec is None:
-        raise InputError("unbalance", None, _MISSING)
+        raise InputError("unbalance", MISSING, _MISSING)
     if speeds_hz is None:
         raise InputError("speeds_hz", None, "the shaft speeds of the unbalance output, rev/s")
     try:
@@ -279,7 +279,7 @@ def one_design(p, machine, system, d: int, out: dict) -> None:
 
     spec = machine.extras.get("unbalance")
     if spec is None:
-        raise InputError("unbalance", None, _MISSING)
+        raise InputError("unbalance", MISSING, _MISSING)
     res = unbalance_response(system, spec, p.speeds_hz, p.operating, masses=machine.masses)
     out["unbalance_path"][d] = 1 if not system.is_constant else 2
     nodes = nodes_of(p.dofs)

@@ -317,9 +317,8 @@ def read_layer_common(fields: Fields, default_damping: str = "hysteretic") -> di
         material = read_material(fields, "material")
     else:
         if "E" not in fields:
-            raise InputError(
-                fields.name("material"),
-                None,
+            raise fields.missing(
+                "material",
                 "a material: a shipped name, a TOML file, a "
                 "[support.material] table, or inline E, nu (or bulk_modulus), eta",
             )
