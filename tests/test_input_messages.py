@@ -230,3 +230,60 @@ def test_the_trial_temperatures_of_the_thermal_fixed_point_are_not_noted(cli):
     assert r.returncode == 0, r.stderr
     (note,) = _notes(r)
     assert "support.temperature = 300 → 300 K" in note and note.count("support.temperature") == 1, note
+
+
+# ----- 4. explore names the material it cannot carry -------------------------------------------------------
+def _frequency_dependent_fan(tmp_path):
+    """The fan's shear pad on a shipped fractional-Zener material (hysteretic: one loss factor is not enough)."""
+
+    def edit(text):
+        for line in ('E = "60 MPa"', "nu = 0.49", "eta = 0.12", 'omega_n = "outer"'):
+            text = "\n".join(ln for ln in text.splitlines() if not ln.startswith(line)) + "\n"
+        return text.replace('damping = "paper"', 'damping = "hysteretic"\nmaterial = "pu-shore-90a-typical"')
+
+    return _fan(tmp_path, edit, "fan_fd.toml")
+
+
+def test_explore_names_the_material_not_the_type(cli, tmp_path):
+    path = _frequency_dependent_fan(tmp_path)
+    err = _error(cli("explore", path, "--out", tmp_path / "x.html"))
+    assert err.startswith("rbh: error: support.material: got 'pu-shore-90a-typical', expected a constant material")
+    assert "'fractional-zener'" in err and "support.type" not in err, err
+    assert not (tmp_path / "x.html").exists()
+    # a type the page cannot evaluate is still the type's error
+    err = _error(cli("explore", "bushing", "--out", tmp_path / "x.html"))
+    assert err.startswith("rbh: error: support.type: got 'bushing'"), err
+
+
+# ----- 5. a CSV FRF without DOF labels gets CSV advice ------------------------------------------------------
+def _unlabelled_csv(cli, tmp_path):
+    """The paper's model FRF y_o/y_i as a lab CSV without DOF labels (frequency, real, imaginary)."""
+    assert cli("frf", "paper", "--csv", tmp_path / "model.csv").returncode == 0
+    import csv
+
+    rows = [r for r in csv.reader(open(tmp_path / "model.csv", encoding="utf-8")) if r and not r[0].startswith("#")]
+    assert rows[0][1] == "re(y_o/y_i) [m/N]" and rows[0][2] == "im(y_o/y_i) [m/N]", rows[0]
+    path = tmp_path / "lab_frf.csv"
+    path.write_text("freq,real [m/N],imag [m/N]\n" + "".join(f"{r[0]},{r[1]},{r[2]}\n" for r in rows[1:]))
+    return path
+
+
+def test_fit_of_an_unlabelled_csv_suggests_output_and_input(cli, tmp_path):
+    lab = _unlabelled_csv(cli, tmp_path)
+    err = _error(cli("fit", "paper", lab, "--params", "k_pu,eta", "--no-modal-check"))
+    assert err.startswith("rbh: error: MEASURED: got 'lab_frf.csv (no DOF labels)'"), err
+    assert "--output and --input" in err and "--map" not in err and "?/?" not in err, err
+    # the advice works: the FRF of the paper's model gives back its k_pu = G A / t (eq. 6)
+    import json
+
+    r = cli("fit", "paper", lab, "--params", "k_pu,eta", "--no-modal-check", "--output", "y_o", "--input", "y_i",
+            "--json")
+    assert r.returncode == 0, r.stderr
+    k_pu = json.loads(r.stdout)["params"]["k_pu"]["value"]
+    assert k_pu == pytest.approx(60e6 / (2 * (1 + 0.49)) * 5.408e-3 / 2e-3, rel=1e-6)
+
+
+def test_modal_fit_band_outside_an_unlabelled_csv_says_no_dof_labels(cli, tmp_path):
+    lab = _unlabelled_csv(cli, tmp_path)
+    err = _error(cli("modal-fit", lab, "--band", "400:500"))
+    assert "lab_frf.csv (no DOF labels) covers 0-200 Hz" in err and "?/?" not in err, err

@@ -64,11 +64,25 @@ def explore_data(machine, speed_rpm: float | None = None, margin: float = 0.15) 
     if machine.dofs != 4:
         raise InputError("model.dofs", machine.dofs, "4 (rbh explore evaluates the 4-DOF model in the browser)")
     d = support.describe(machine.masses) if hasattr(support, "describe") else {}
-    if d.get("type") != "shear-pad" or d.get("material", {}).get("law") != "constant":
+    if d.get("type") != "shear-pad":
         raise InputError(
             "support.type",
             d.get("type"),
             "'shear-pad' on a constant material (the sliders are eq. 6's t, E, eta and A)",
+        )
+    material = d.get("material", {})
+    law = material.get("law")
+    if law != "constant":
+        # the type is right: what the page cannot carry is the material, so that is the field to name
+        given = machine.raw.get("support", {}).get("material", material.get("name"))
+        if isinstance(given, dict):  # an inline [support.material] table: its name, not its contents
+            given = given.get("name", "[support.material]")
+        raise InputError(
+            "support.material",
+            given,
+            f"a constant material (inline E, nu, eta, or a material with law = 'constant'); this one's law is "
+            f"{law!r}, whose modulus depends on frequency or temperature, and the sliders are eq. 6's single "
+            "t, E, eta and A",
         )
     if tuple(system.dofs) != ("x_i", "y_i", "x_o", "y_o"):
         raise InputError("model.dofs", system.dofs, "the DOFs x_i, y_i, x_o, y_o")

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import re
 import warnings
+from pathlib import Path
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -216,6 +217,19 @@ class FRFData:
         return f"{self.output or self.response_label or '?'}/{self.input or self.reference_label or '?'}"
 
     @property
+    def described(self) -> str:
+        """:attr:`label` for a message: ``"y_o/y_i"``, or, where the source names no DOF or channel, says so
+        (``"lab_frf.csv (no DOF labels)"``) instead of printing ``?/?``."""
+        out = self.output or self.response_label
+        inp = self.input or self.reference_label
+        if out and inp:
+            return f"{out}/{inp}"
+        name = Path(self.source).name if self.source else "the FRF"
+        if not out and not inp:
+            return f"{name} (no DOF labels)"
+        return f"{name} ({out or 'no output label'}/{inp or 'no input label'})"
+
+    @property
     def bad_coherence(self) -> np.ndarray:
         """Lines whose coherence is physically meaningless (outside [0, 1] beyond the tolerance, or NaN)."""
         if self.coherence is None:
@@ -244,7 +258,7 @@ class FRFData:
             raise InputError(
                 "band",
                 f"{fmin:g}:{fmax:g} Hz",
-                f"a band holding measured points ({self.label} covers {self.f_hz[0]:g}-{self.f_hz[-1]:g} Hz)",
+                f"a band holding measured points: {self.described} covers {self.f_hz[0]:g}-{self.f_hz[-1]:g} Hz",
             )
         bad = self.bad_coherence & keep
         if bad.any():

@@ -45,6 +45,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -533,11 +534,15 @@ def _checked_frfs(measured, system0) -> list:
         raise InputError("MEASURED", "none", "at least one measured FRF")
     for f in frfs:
         if f.output is None or f.input is None:
-            raise InputError(
-                "MEASURED",
-                f"{f.label} ({f.source})",
-                "an FRF mapped onto model DOFs (give `mapping`, e.g. 2+Y=y_o and 1+Y=y_i)",
-            )
+            if str(f.source).lower().endswith(".csv"):
+                # a generic CSV FRF has no node/direction to map: its DOFs are named when it is read
+                how = "give the DOFs of a CSV FRF as `output` and `input`, e.g. y_o and y_i"
+            else:
+                how = "give `mapping`, e.g. 2+Y=y_o and 1+Y=y_i"
+            shown = f.described
+            if f.source and Path(f.source).name not in shown:
+                shown += f" ({f.source})"
+            raise InputError("MEASURED", shown, f"an FRF mapped onto model DOFs ({how})")
         if f.kind not in MEASURABLE_KINDS:
             raise InputError("MEASURED", f.kind, "a receptance, mobility or accelerance")
         system0.index(f.output, f"output of {f.label}")
