@@ -44,7 +44,7 @@ import numpy as np
 import sympy as sp
 from sympy.physics.vector import dynamicsymbols
 
-from .errors import InputError
+from .errors import MISSING, InputError
 from .lagrange_printing import _LatexStyle, _render, _TextStyle, latex, text
 from .system import System, dof_names
 
@@ -204,7 +204,7 @@ class Equations:
             if not system.is_constant:
                 raise InputError(
                     "omega",
-                    None,
+                    MISSING,
                     "a frequency `omega` (rad/s): the model's coefficients depend on frequency",
                 )
             omega = 0.0

@@ -13,7 +13,7 @@ import warnings
 from pathlib import Path
 
 
-from ..errors import DataWarning, InputError, user_stacklevel
+from ..errors import MISSING, DataWarning, InputError, user_stacklevel
 from ..identify.estimate import ESTIMATORS, WINDOWS, estimate_frf, signal_unit
 from ..identify.measured import MEASURABLE_KINDS
 from ..units import parse_quantity
@@ -112,7 +112,7 @@ def _channels_csv(path: Path, args):
     if not args.force_channel or not args.response:
         raise InputError(
             "--force-channel/--response",
-            None,
+            MISSING,
             f"the force and response columns of {path.name} (columns: {', '.join(cols)})",
         )
     names = [args.force_channel] + [r.strip() for r in args.response.split(",")]
@@ -146,7 +146,7 @@ def _channels_csv(path: Path, args):
             )
         fs = fs_t
     if fs is None:
-        raise InputError("--fs", None, f"a sampling rate (no time column {args.time_column!r} in {path.name})")
+        raise InputError("--fs", MISSING, f"a sampling rate (no time column {args.time_column!r} in {path.name})")
     force, funit = cols[args.force_channel]
     _overrides("--force-unit", args.force_unit, funit, args.force_channel)
     funit = args.force_unit or funit or "N"
@@ -161,7 +161,7 @@ def _channels_csv(path: Path, args):
         if unit is None and m:
             unit = {"a": "m/s^2", "v": "m/s", "x": "m", "d": "m"}[name[0]]
         if unit is None:
-            raise InputError("--response-unit", None, f"the unit of column {name!r} (e.g. m/s^2, g, mm/s)")
+            raise InputError("--response-unit", MISSING, f"the unit of column {name!r} (e.g. m/s^2, g, mm/s)")
         q, fac = signal_unit(unit, "--response-unit")
         dof, sign = mapping.get(name, (m.group(1) if m else None, 1))
         responses[name] = data * (sign * fac)
@@ -221,7 +221,7 @@ def _channels_uff(path: Path, args):
     else:
         forces = [c for c in chans if c.quantity == "force"]
         if len(forces) != 1:
-            raise InputError("--force-channel", None, f"the force channel (the file has {len(forces)} force channels)")
+            raise InputError("--force-channel", MISSING, f"the force channel (the file has {len(forces)} force channels)")
         fch = forces[0]
     rch = (
         [find(r.strip(), "--response") for r in args.response.split(",")]
@@ -229,7 +229,7 @@ def _channels_uff(path: Path, args):
         else [c for c in chans if c is not fch]
     )
     if not rch:
-        raise InputError("--response", None, "at least one response channel")
+        raise InputError("--response", MISSING, "at least one response channel")
     for c in [fch] + rch:
         if abs(c.dt - fch.dt) > 1e-9 * fch.dt:
             raise InputError(

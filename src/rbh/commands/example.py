@@ -11,7 +11,7 @@ import sys
 import tomllib
 from importlib import resources
 
-from ..errors import InputError
+from ..errors import MISSING, InputError
 from .common import check_output_path, emit
 
 
@@ -67,7 +67,7 @@ def run(args) -> int:
         emit("\n".join(example_lines()))
         return 0
     if not args.name:
-        raise InputError("NAME", None, "an example name (rbh example --list shows them)")
+        raise InputError("NAME", MISSING, "an example name (rbh example --list shows them)")
     text = example_text(args.name)
     if args.out == "-":
         sys.stdout.write(text)

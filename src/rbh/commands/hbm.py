@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..errors import InputError
+from ..errors import MISSING, InputError
 from ..units import parse_quantity
 from .common import (
     add_config_arguments,
@@ -175,9 +175,9 @@ def _run_parameter(args, machine, settings, csv_path, plot_path) -> int:
     from ..nonlinear.parameter import parameter_response, parse_parameter_range
 
     if args.parameter is None:
-        raise InputError("--parameter", None, "KEY=START:END with --frequency (e.g. load.Q='1 kN:20 kN')")
+        raise InputError("--parameter", MISSING, "KEY=START:END with --frequency (e.g. load.Q='1 kN:20 kN')")
     if args.frequency is None:
-        raise InputError("--frequency", None, "the fixed excitation frequency of --parameter, e.g. '61 Hz'")
+        raise InputError("--frequency", MISSING, "the fixed excitation frequency of --parameter, e.g. '61 Hz'")
     for opt, given in (("--fmin", args.fmin), ("--fmax", args.fmax)):
         if given is not None:
             raise InputError(opt, given, "no value with --parameter (the frequency is fixed by --frequency)")

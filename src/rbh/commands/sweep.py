@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from ..errors import InputError
+from ..errors import MISSING, InputError
 from .common import add_config_arguments, add_deprecated_option, check_output_path, emit
 from .ranges import SPEED_POINTS as DEFAULT_POINTS
 
@@ -120,7 +120,7 @@ def _speeds(args, outputs):
             raise InputError(given[0][0], given[0][1], "only with --outputs unbalance")
         return None, None
     if args.speed is None:
-        raise InputError("--speed", None, "a speed range for --outputs unbalance, e.g. '0:6000 rpm'")
+        raise InputError("--speed", MISSING, "a speed range for --outputs unbalance, e.g. '0:6000 rpm'")
     lo, hi = parse_speed_range(args.speed, "--speed", allow_zero=True)
     points = DEFAULT_POINTS if args.points is None else args.points
     if not 3 <= points <= MAX_POINTS:

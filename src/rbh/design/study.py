@@ -367,7 +367,7 @@ def run_design(
         else by the batched direct solve; ``"direct"`` the direct solve for every design (the reference).
     """
     if not variables:
-        raise InputError("vary", None, "at least one variable in `vary`: KEY=RANGE or KEY=A,B")
+        raise InputError("vary", MISSING, "at least one variable in `vary`: KEY=RANGE or KEY=A,B")
     keys = [v.key for v in variables]
     if len(set(keys)) != len(keys):
         raise InputError("vary", keys, "each key varied once")

@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from ..errors import DataWarning, InputError, user_stacklevel
+from ..errors import MISSING, DataWarning, InputError, user_stacklevel
 from ..frfdata import KINDS, MEASURABLE_KINDS, FRFData, FRFSet, kind_power
 from ..io.signals import signal_unit
 from ..results import Result, finish_plot, plot_axes
@@ -402,7 +402,7 @@ def _bin_correlation(w: np.ndarray) -> np.ndarray:
 def _nperseg(fs: float, df: float | None, nperseg: int | None, n: int) -> int:
     if nperseg is None:
         if df is None:
-            raise InputError("df", None, "a frequency resolution (df) or a segment length (nperseg)")
+            raise InputError("df", MISSING, "a frequency resolution (df) or a segment length (nperseg)")
         if not (math.isfinite(df) and df > 0):
             raise InputError("df", df, "a frequency resolution > 0 Hz")
         nperseg = int(round(fs / df))
@@ -493,7 +493,7 @@ def estimate_frf(
     if f.ndim != 1:
         raise InputError("force", f"shape {f.shape}", "a 1-D record")
     if not responses:
-        raise InputError("response", None, "at least one response channel")
+        raise InputError("response", MISSING, "at least one response channel")
     ys = {}
     for name, y in responses.items():
         y = np.asarray(y, dtype=float)

@@ -70,7 +70,7 @@ def check(machine, system, speeds_hz, operating):
     if spec is None:
         raise InputError("unbalance", MISSING, _MISSING)
     if speeds_hz is None:
-        raise InputError("speeds_hz", None, "the shaft speeds of the unbalance output, rev/s")
+        raise InputError("speeds_hz", MISSING, "the shaft speeds of the unbalance output, rev/s")
     try:
         speeds = np.atleast_1d(np.asarray(speeds_hz, dtype=float))
     except (TypeError, ValueError):

@@ -34,7 +34,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import MISSING, InputError
 
 __all__ = [
     "DISTRIBUTIONS",
@@ -444,7 +444,7 @@ def settings_of(machine) -> UncertaintySettings:
     if s is None or not s.distributions:
         raise InputError(
             "uncertainty",
-            None,
+            MISSING,
             "an [uncertainty] section with at least one distribution, e.g. "
             '"support.E" = {dist = "normal", mean = "60 MPa", std = "6 MPa"}',
         )
