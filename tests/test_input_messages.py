@@ -6,7 +6,6 @@ it prints on stderr and its exit code.
 
 from __future__ import annotations
 
-import shutil
 import tomllib
 from importlib import resources
 
@@ -204,8 +203,18 @@ def test_speed_limit_is_the_speed_factor_over_the_pitch_diameter():
 
 def test_a_config_speed_given_bare_is_noted_too(cli, tmp_path):
     fan = _fan(tmp_path)
-    r = cli("unbalance", fan, "--speed", "0:2000 rpm", "--points", "3", "--set", "unbalance.grade=G6.3",
-            "--set", "unbalance.service_speed=1500")
+    r = cli(
+        "unbalance",
+        fan,
+        "--speed",
+        "0:2000 rpm",
+        "--points",
+        "3",
+        "--set",
+        "unbalance.grade=G6.3",
+        "--set",
+        "unbalance.service_speed=1500",
+    )
     assert any("unbalance.service_speed = 1500 → 1500 rev/s" in n for n in _notes(r)), r.stderr
     assert any("unbalance.service_speed reaches 1500 rev/s = 90000 rpm" in w for w in _warnings(r)), r.stderr
 
@@ -276,8 +285,9 @@ def test_fit_of_an_unlabelled_csv_suggests_output_and_input(cli, tmp_path):
     # the advice works: the FRF of the paper's model gives back its k_pu = G A / t (eq. 6)
     import json
 
-    r = cli("fit", "paper", lab, "--params", "k_pu,eta", "--no-modal-check", "--output", "y_o", "--input", "y_i",
-            "--json")
+    r = cli(
+        "fit", "paper", lab, "--params", "k_pu,eta", "--no-modal-check", "--output", "y_o", "--input", "y_i", "--json"
+    )
     assert r.returncode == 0, r.stderr
     k_pu = json.loads(r.stdout)["params"]["k_pu"]["value"]
     assert k_pu == pytest.approx(60e6 / (2 * (1 + 0.49)) * 5.408e-3 / 2e-3, rel=1e-6)

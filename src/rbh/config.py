@@ -78,6 +78,7 @@ REGISTRY.register("schema", "accepted_keys", "rbh.schema:accepted_keys")
 def _accepted_keys(path: str):
     return REGISTRY.resolve("schema", "accepted_keys")(path)
 
+
 FRF_KINDS = tuple(KINDS)
 
 #: The sections :func:`machine_from_dict` reads itself (the further ones: :data:`EXTRA_SECTIONS`).

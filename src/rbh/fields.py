@@ -293,9 +293,7 @@ class Fields:
         """Refuse keys that were never read (typos, misplaced entries)."""
         unknown = [k for k in self.table if k not in self._read]
         if unknown:
-            raise unknown_key_error(
-                self.name(unknown[0]), self.table[unknown[0]], sorted(self._known | self._read)
-            )
+            raise unknown_key_error(self.name(unknown[0]), self.table[unknown[0]], sorted(self._known | self._read))
 
 
 def closest(name: str, accepted: Iterable[str]) -> str | None:

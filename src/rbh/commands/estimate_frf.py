@@ -221,7 +221,9 @@ def _channels_uff(path: Path, args):
     else:
         forces = [c for c in chans if c.quantity == "force"]
         if len(forces) != 1:
-            raise InputError("--force-channel", MISSING, f"the force channel (the file has {len(forces)} force channels)")
+            raise InputError(
+                "--force-channel", MISSING, f"the force channel (the file has {len(forces)} force channels)"
+            )
         fch = forces[0]
     rch = (
         [find(r.strip(), "--response") for r in args.response.split(",")]

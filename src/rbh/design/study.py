@@ -383,7 +383,9 @@ def run_design(
     spec = machine.extras.get("unbalance")
     if spec is None:
         raise InputError(
-            "unbalance", MISSING, "an [unbalance] section (grade, eccentricity or moment): the excitation of the designs"
+            "unbalance",
+            MISSING,
+            "an [unbalance] section (grade, eccentricity or moment): the excitation of the designs",
         )
     lo, hi = operating
     if speeds_hz is None:
