@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-from ..errors import InputError
+from ..errors import MISSING, InputError
 from .common import add_config_arguments, add_deprecated_option, check_output_path, emit
 from .ranges import SPEED_POINTS as DEFAULT_POINTS
 
@@ -121,7 +121,7 @@ def _speeds(args, outputs):
             raise InputError(given[0][0], given[0][1], "only with --outputs unbalance")
         return None, None
     if args.speed is None:
-        raise InputError("--speed", None, "a speed range for --outputs unbalance, e.g. '0:6000 rpm'")
+        raise InputError("--speed", MISSING, "a speed range for --outputs unbalance, e.g. '0:6000 rpm'")
     lo, hi = parse_speed_range(args.speed, "--speed", allow_zero=True)
     points = DEFAULT_POINTS if args.points is None else args.points
     if not 3 <= points <= MAX_POINTS:
@@ -182,6 +182,10 @@ def run(args) -> int:
         if exc.field != "speeds_hz":
             raise
         raise InputError("--speed", exc.value, exc.expected) from None  # the library's name of --speed
+    if speeds is not None:
+        from ..plausibility import check_speed
+
+        check_speed("--speed", float(speeds[-1]))  # the designs' bearings differ: the bound without a bearing size
     png = None
     if plot_path:
         from ..results import figure_png
