@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import MISSING, InputError
 from ..system import Coefficient2x2, Link, System, dof_names
 from .contact import HertzContact
 from .model import ContactLink, NonlinearModel
@@ -56,7 +56,7 @@ def _constant_matrices(system: System, settings: NonlinearSettings):
     if settings.linearize_at_hz is None:
         raise InputError(
             "nonlinear.linearize_at",
-            None,
+            MISSING,
             "a frequency at which to evaluate the frequency-dependent or hysteretic support "
             "coefficients (the time-domain model needs constant viscous ones), e.g. '68 Hz', or a "
             "viscous damping law (support.damping = 'paper' or 'equivalent-viscous')",
@@ -238,10 +238,10 @@ def build_model(machine, settings: NonlinearSettings | None = None, mode: str | 
 def _contact_from_settings(s: NonlinearSettings) -> HertzContact:
     if s.Z is None:
         raise InputError(
-            "nonlinear.Z", None, "the number of rolling elements (the [bearing] model gives no contact constants)"
+            "nonlinear.Z", MISSING, "the number of rolling elements (the [bearing] model gives no contact constants)"
         )
     if s.K_n is None:
-        raise InputError("nonlinear.K_n", None, "a load-deflection constant (e.g. '8e9 N/m^1.5') or 'from-k_b'")
+        raise InputError("nonlinear.K_n", MISSING, "a load-deflection constant (e.g. '8e9 N/m^1.5') or 'from-k_b'")
     K_n = 1.0 if s.K_n == "from-k_b" else s.K_n  # placeholder until matched to K_b
     return HertzContact(
         int(s.Z),

@@ -63,7 +63,7 @@ from typing import Callable
 import numpy as np
 
 from .. import newton
-from ..errors import InputError
+from ..errors import MISSING, InputError
 from ..system import Coefficient2x2, System
 from . import contact_laws
 from .contact import HertzContact
@@ -256,7 +256,7 @@ class NonlinearModel:
         if r is None:
             raise InputError(
                 field_name,
-                None,
+                MISSING,
                 "a cage speed ratio (cage / shaft speed, e.g. 0.4) for a rotating "
                 "cage: give [nonlinear] cage_speed_ratio",
             )

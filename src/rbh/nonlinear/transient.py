@@ -34,7 +34,7 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..errors import InputError
+from ..errors import MISSING, InputError
 from ..results import Result, finish_plot, plot_axes
 from .model import NonlinearModel
 
@@ -541,7 +541,7 @@ def simulate(
     if has_forcing and forcing_frequency_hz is None:
         raise InputError(
             "nonlinear.forcing_frequency",
-            None,
+            MISSING,
             "the frequency of the [[forcing]] forces, Hz (or `forcing_frequency_hz`)",
         )
     restoring, stiffness, external = equations(model, mode, phi, forcing_frequency_hz)

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import MISSING, InputError
 from .plan import SweepPlan
 
 __all__ = ["WarningTally", "allocate", "evaluate_chunk", "evaluate_chunk_tallied", "why_design_by_design"]
@@ -275,7 +275,7 @@ def _unbalance_constant(p: SweepPlan, machines, systems, M, C, K, idx, out: dict
     by_spec: dict = {}
     for j, (machine, system, spec) in enumerate(zip(machines, systems, specs, strict=True)):
         if spec is None:
-            raise InputError("unbalance", None, "an [unbalance] section in every variant")
+            raise InputError("unbalance", MISSING, "an [unbalance] section in every variant")
         if spec.node not in system.nodes or spec.node in system.fixed:
             unbalance.check(machine, system, p.speeds_hz, p.operating)  # raises the one-line error
         by_spec.setdefault(spec, []).append(j)

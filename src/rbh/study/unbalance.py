@@ -49,7 +49,7 @@ def max_criticals(p) -> int:
     return max(1, p.n_dofs)
 
 
-_MISSING = "an [unbalance] section with grade (e.g. 'G6.3'), eccentricity or moment (or --set unbalance.grade=G6.3)"
+_MISSING = "an [unbalance] section with grade (e.g. 'G6.3'), eccentricity or moment"
 
 
 def nodes_of(dofs) -> tuple[str, ...]:
