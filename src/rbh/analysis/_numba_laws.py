@@ -25,7 +25,7 @@ pass they replace, docs/benchmarks.md):
   pad's G* A / t, then D's entries of one direction for two free nodes
   (each a constant part kappa + i omega gamma - omega^2 mu plus the layer's
   value times a sign) and the asked entries of its inverse by the closed
-  form n / det of the numpy path (:func:`rbh.analysis.direct_frf._pair_block`; here
+  form n / det of the numpy path (:func:`rbh.analysis.direct_frf.pair_plan._pair_block`; here
   n conj(det) / |det|^2; inf where det = 0).
 
 The formulas are the numpy path's (E* then G*, where the numpy path now uses
