@@ -218,7 +218,7 @@ def _kernel(p: SweepPlan, M, C, K, idx, out: dict) -> None:
 
 def _one_by_one(p: SweepPlan, start: int, stop: int, out: dict) -> None:
     """Variants built one at a time from the configuration (keys :mod:`rbh.study.variants` does not vectorise)."""
-    from ..checks import check_system, constant_systems_ok
+    from ..checks import CHECKED, constant_systems_ok, ensure_checked
     from ..config import VariantBuilder
 
     systems, machines = [], []
@@ -230,7 +230,7 @@ def _one_by_one(p: SweepPlan, start: int, stop: int, out: dict) -> None:
         if system.dofs != p.dofs:
             raise InputError("vary", dict(p.design_overrides(d)), f"variants with the DOFs {', '.join(p.dofs)}")
         if batched_check and not system.is_constant:
-            check_system(system, machine)
+            ensure_checked(system, machine)
         systems.append(system)
         machines.append(machine)
     if batched_check:
@@ -239,6 +239,8 @@ def _one_by_one(p: SweepPlan, start: int, stop: int, out: dict) -> None:
             M, C, K = (np.stack([systems[j].constant_matrices()[k] for j in const]) for k in range(3))
             for j in np.flatnonzero(~constant_systems_ok(M, C, K)):
                 build(p.design_overrides(start + const[j]))  # raises the InputError naming the field
+            for j in const:  # all passed: the analyses below need not check them again (rbh.checks.ensure_checked)
+                systems[j].cache[CHECKED] = True
     fast = np.array(
         [
             s.is_constant
