@@ -92,22 +92,11 @@ def kernels(work: float):
     if "error" in _STATE or (mode != "1" and work < THRESHOLD):
         return None
     found = _STATE.get("module")
-    if found is not None:
+    if found is not None:  # loaded: the common case, before the (slower) look for numba
         return found
     if importlib.util.find_spec("numba") is None:
         return None
-    try:
-        from . import _numba_kernels as found
-    except Exception as exc:  # noqa: BLE001 - any failure to compile or cache: say so, use numpy
-        _STATE["error"] = f"{type(exc).__name__}: {exc}"
-        warnings.warn(
-            f"the compiled (numba) kernels could not be loaded ({_STATE['error']}); using the numpy kernels",
-            NumericalWarning,
-            stacklevel=2,
-        )
-        return None
-    _STATE["module"] = found
-    return found
+    return _load("module", "_numba_kernels", "kernels", "the numpy kernels")
 
 
 def law_kernels(work: float):
@@ -118,18 +107,26 @@ def law_kernels(work: float):
     """
     if kernels(work) is None:
         return None
-    found = _STATE.get("laws")
+    return _load("laws", "_numba_laws", "law kernel", "the numpy path")
+
+
+def _load(key: str, module: str, what: str, instead: str):
+    """The compiled module ``module`` of this package, imported once; None (said once) if it cannot be.
+
+    Any failure to compile or cache sets the error that turns every compiled path off in this process.
+    """
+    found = _STATE.get(key)
     if found is not None:
         return found
     try:
-        from . import _numba_laws as found
+        found = importlib.import_module(f"{__package__}.{module}")
     except Exception as exc:  # noqa: BLE001 - any failure to compile or cache: say so, use numpy
         _STATE["error"] = f"{type(exc).__name__}: {exc}"
         warnings.warn(
-            f"the compiled (numba) law kernel could not be loaded ({_STATE['error']}); using the numpy path",
+            f"the compiled (numba) {what} could not be loaded ({_STATE['error']}); using {instead}",
             NumericalWarning,
-            stacklevel=2,
+            stacklevel=3,  # the caller of kernels() / law_kernels()
         )
         return None
-    _STATE["laws"] = found
+    _STATE[key] = found
     return found
