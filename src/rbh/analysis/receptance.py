@@ -28,6 +28,7 @@ from ..checks import ensure_checked
 from ..system import System
 from .block_receptance import checked_block_receptance
 from .direct_frf import direct
+from .direct_frf.entries import alive
 from .modal_expansion import cached_expansion
 from .undamped import is_undamped, undamped_receptance
 
@@ -51,10 +52,7 @@ class _SystemPlan:
 
     @property
     def system(self) -> System:
-        found = self._system()
-        if found is None:  # only the system's cache holds a plan; reaching here is a bug
-            raise RuntimeError("the system of this FRF plan no longer exists")
-        return found
+        return alive(self._system)  # only the system's cache holds a plan: a dead reference is a bug
 
 
 class _Undamped(_SystemPlan):

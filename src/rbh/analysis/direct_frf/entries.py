@@ -128,11 +128,11 @@ def _z(k, c, omega):
     return z
 
 
-def _alive(ref) -> System:
-    """The system behind a weak reference of its cached entries (only its cache holds them)."""
+def alive(ref) -> System:
+    """The system behind a weak reference held by something in its own cache (an FRF plan, its entries)."""
     found = ref()
     if found is None:
-        raise RuntimeError("the system of these FRF entries no longer exists")
+        raise RuntimeError("the system of this FRF plan no longer exists")
     return found
 
 
@@ -185,7 +185,7 @@ class _Entries:
             if (a is None) != (b is None):
                 G[id(link)] = z  # the system keeps its links alive: ids are stable
         w2 = omega * omega
-        masses = _alive(self._system).masses
+        masses = alive(self._system).masses
         for node, p in self._pos.items():
             key = (p, p)
             w2m = w2 * masses[node]
@@ -261,7 +261,7 @@ class _LateEntries:
                 elif isinstance(zs, int):
                     zs = _joined([p[2][zs] for p in self.parts])
                 values.append((lk, a, b, zs))
-            self._entries = _Entries(_alive(self._system), w, self._pos, values)
+            self._entries = _Entries(alive(self._system), w, self._pos, values)
         return self._entries
 
     def axis(self, axis: int):
